@@ -1,0 +1,1 @@
+"""The ``myodrive`` command line (typer + rich)."""

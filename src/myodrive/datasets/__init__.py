@@ -1,0 +1,44 @@
+"""Built-in data sets, addressed as ``builtin:NAME`` wherever a path is accepted, and the
+location of the real recordings that live beside the project.
+
+``builtin:sample-emg``
+    A small synthetic seated leg-extension: 2 EMG channels at 1000 Hz and a knee
+    goniometer at 50 Hz (two rate groups), generated bit for bit from a fixed seed
+    (:func:`myodrive.datasets.sample.sample_emg`).
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable
+from pathlib import Path
+
+from myodrive.datasets.sample import sample_emg
+from myodrive.errors import ParameterError
+from myodrive.recording import Recording
+
+PREFIX = "builtin:"
+BUILTIN: dict[str, Callable[[], list[Recording]]] = {"sample-emg": sample_emg}
+DEFAULT = "sample-emg"
+
+
+def is_builtin(spec: str) -> bool:
+    """True when ``spec`` names a built-in data set (``builtin:NAME``)."""
+    return spec.startswith(PREFIX)
+
+
+def load_builtin(spec: str) -> list[Recording]:
+    """The recordings of built-in data set ``spec`` (``builtin:NAME`` or ``NAME``)."""
+    name = spec[len(PREFIX) :] if is_builtin(spec) else spec
+    if name not in BUILTIN:
+        raise ParameterError(f"unknown built-in data set {name!r}; known: {sorted(BUILTIN)}")
+    return BUILTIN[name]()
+
+
+def shared_data_dir() -> Path:
+    """Folder of the real recordings: ``$MYODRIVE_DATA``, else ``../shared/data`` beside
+    the project checkout (it may not exist on a user's machine)."""
+    env = os.environ.get("MYODRIVE_DATA")
+    if env:
+        return Path(env)
+    return Path(__file__).resolve().parents[3].parent / "shared" / "data"

@@ -1,0 +1,59 @@
+"""Helpers shared by the readers: path checks and line splitting."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+from myodrive.errors import EmptyFileError, FileFormatError
+
+_LINE_BREAK = re.compile(r"\r\n|\r|\n")
+
+
+def existing_file(path: str | Path) -> Path:
+    """Return ``path`` as a Path after checking it is a non-empty regular file.
+
+    Raises
+    ------
+    FileNotFoundError
+        The path does not exist.
+    IsADirectoryError
+        The path is a folder.
+    EmptyFileError
+        The file has zero bytes.
+    """
+    file = Path(path)
+    if not file.exists():
+        raise FileNotFoundError(f"{file}: no such file")
+    if file.is_dir():
+        raise IsADirectoryError(f"{file}: is a folder, not a file")
+    if file.stat().st_size == 0:
+        raise EmptyFileError(file, "the file is empty")
+    return file
+
+
+def read_text_lines(path: Path, encoding: str = "utf-8") -> list[str]:
+    """Lines of a text file, accepting CRLF, bare CR and LF line ends alike.
+
+    A final empty line (the file ends with a line break) is dropped.
+    """
+    try:
+        text = path.read_bytes().decode(encoding)
+    except UnicodeDecodeError as exc:
+        raise FileFormatError(path, f"not a {encoding} text file ({exc.reason})") from exc
+    lines = _LINE_BREAK.split(text)
+    if lines and lines[-1] == "":
+        lines.pop()
+    if not any(line.strip() for line in lines):
+        raise EmptyFileError(path, "the file holds only blank lines")
+    return lines
+
+
+def parse_float(cell: str, path: Path, line_number: int, column: int) -> float:
+    """A cell as float, or :class:`FileFormatError` naming line and column (1-based)."""
+    try:
+        return float(cell)
+    except ValueError:
+        raise FileFormatError(
+            path, f"line {line_number}, column {column}: {cell!r} is not a number"
+        ) from None

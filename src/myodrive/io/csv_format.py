@@ -1,0 +1,215 @@
+"""myodrive's CSV format: optional ``# key = value`` lines, a header row, one row per sample.
+
+Example::
+
+    # myodrive-csv 1
+    # fs_hz = 1000.0
+    # t0_s = 0.0
+    # name = "trial 1"
+    # metadata = {"subject": "S01"}
+    time_s,RF [mV],BF [mV]
+    0,0.0007,-0.0083
+    0.001,-0.0008,-0.0038
+
+The sampling rate comes from the ``fs_hz`` comment, else from a uniform ``time_s``
+column, else from the ``fs`` argument; if none gives one the file is refused. Numbers are
+written with 17 significant digits, so a round trip is exact.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from myodrive.errors import (
+    FileFormatError,
+    NonFiniteDataError,
+    SamplingRateError,
+    TruncatedFileError,
+)
+from myodrive.io._common import existing_file, read_text_lines
+from myodrive.recording import Recording, check_sampling_rate
+
+_TIME_NAMES = {"time_s", "time [s]", "time", "t"}
+_LABEL_UNIT = re.compile(r"^(?P<label>.*?)\s*\[(?P<unit>[^\]]*)\]\s*$")
+_KEY_VALUE = re.compile(r"^#\s*(?P<key>[A-Za-z_][A-Za-z0-9_]*)\s*=\s*(?P<value>.*)$")
+
+
+def _parse_comments(lines: list[str], path: Path) -> tuple[dict[str, Any], int]:
+    settings: dict[str, Any] = {}
+    index = 0
+    while index < len(lines) and (lines[index].startswith("#") or not lines[index].strip()):
+        match = _KEY_VALUE.match(lines[index].strip())
+        if match:
+            raw = match.group("value").strip()
+            try:
+                settings[match.group("key")] = json.loads(raw)
+            except json.JSONDecodeError:
+                settings[match.group("key")] = raw
+        index += 1
+    if index == len(lines):
+        raise FileFormatError(path, "no header row and no data after the comments")
+    return settings, index
+
+
+def _split_header(header: str, path: Path) -> list[str]:
+    cells = [cell.strip() for cell in header.split(",")]
+    numeric = 0
+    for cell in cells:
+        try:
+            float(cell)
+            numeric += 1
+        except ValueError:
+            pass
+    if numeric == len(cells):
+        raise FileFormatError(
+            path, "missing header row: the first line holds numbers, not channel names"
+        )
+    return cells
+
+
+def _parse_rows(lines: list[str], first: int, n_columns: int, path: Path) -> np.ndarray:
+    rows = [line for line in lines[first:]]
+    while rows and not rows[-1].strip():
+        rows.pop()
+    if not rows:
+        raise FileFormatError(path, "a header row but no data rows")
+    values = np.empty((len(rows), n_columns), dtype=np.float64)
+    for offset, line in enumerate(rows):
+        line_number = first + offset + 1
+        cells = line.split(",")
+        if len(cells) != n_columns:
+            error = TruncatedFileError if offset == len(rows) - 1 else FileFormatError
+            raise error(
+                path,
+                f"line {line_number} has {len(cells)} fields, the header has {n_columns}"
+                + (" (the file looks cut off)" if error is TruncatedFileError else ""),
+            )
+        try:
+            values[offset] = [float(cell) for cell in cells]
+        except ValueError:
+            bad = next(c for c in cells if not _is_number(c))
+            raise FileFormatError(
+                path,
+                f"line {line_number}, column {cells.index(bad) + 1}: {bad.strip()!r} "
+                "is not a number",
+            ) from None
+    return values
+
+
+def _is_number(cell: str) -> bool:
+    try:
+        float(cell)
+    except ValueError:
+        return False
+    return True
+
+
+def _rate_from_time(time: np.ndarray, path: Path) -> float:
+    if time.size < 2:
+        raise SamplingRateError(f"{path}: one sample and no fs_hz line: the rate is unknown")
+    steps = np.diff(time)
+    period = float(np.median(steps))
+    if period <= 0 or np.max(np.abs(steps - period)) > 1e-6 * max(period, 1e-12) + 1e-9:
+        raise SamplingRateError(f"{path}: the time column is not uniformly sampled; resample first")
+    return 1.0 / period
+
+
+def read_csv(
+    path: str | Path, *, fs: float | None = None, allow_missing: bool = False
+) -> list[Recording]:
+    """Read a CSV file with a header row into one :class:`Recording`.
+
+    Parameters
+    ----------
+    path
+        The file.
+    fs
+        Sampling rate [Hz] for files that state none (no ``fs_hz`` line, no time column).
+    allow_missing
+        Accept ``nan`` cells as reported missing samples; inf is always refused.
+
+    Raises
+    ------
+    FileFormatError, TruncatedFileError, EmptyFileError
+        Malformed content (the message names the line and column).
+    SamplingRateError
+        No rate can be found, or the file's rate and ``fs`` disagree.
+    NonFiniteDataError
+        NaN (without ``allow_missing``) or inf in the data.
+    """
+    file = existing_file(path)
+    lines = read_text_lines(file)
+    settings, header_index = _parse_comments(lines, file)
+    columns = _split_header(lines[header_index], file)
+    values = _parse_rows(lines, header_index + 1, len(columns), file)
+    time_column = columns[0].lower() in _TIME_NAMES
+    rate = settings.get("fs_hz")
+    if rate is None and time_column:
+        rate = _rate_from_time(values[:, 0], file)
+    if rate is None:
+        if fs is None:
+            raise SamplingRateError(
+                f"{file}: no fs_hz line and no time column; pass the sampling rate (--fs)"
+            )
+        rate = fs
+    rate = check_sampling_rate(rate, f"{file}: sampling rate")
+    if fs is not None and abs(check_sampling_rate(fs) - rate) > 1e-9 * rate:
+        raise SamplingRateError(f"{file}: the file says {rate} Hz but fs={fs} Hz was given")
+    data = values[:, 1:] if time_column else values
+    names = columns[1:] if time_column else columns
+    labels, units = [], []
+    for name in names:
+        match = _LABEL_UNIT.match(name)
+        labels.append(match.group("label") if match else name)
+        units.append(match.group("unit") if match else "")
+    bad = np.argwhere(~np.isfinite(data))
+    if bad.size and (np.isinf(data).any() or not allow_missing):
+        row, col = bad[0]
+        raise NonFiniteDataError(
+            f"{file}: line {header_index + 2 + row}, channel {labels[col]!r}: "
+            f"{data[row, col]} is not a finite number"
+        )
+    t0 = float(settings.get("t0_s", values[0, 0] if time_column else 0.0))
+    return [
+        Recording(
+            data=data.T,
+            fs=rate,
+            labels=tuple(labels),
+            units=tuple(units),
+            t0=t0,
+            name=str(settings.get("name", file.stem)),
+            metadata=settings.get("metadata", {}) or {},
+            missing_allowed=allow_missing,
+        )
+    ]
+
+
+def write_csv(recordings: list[Recording], path: str | Path) -> Path:
+    """Write one Recording as CSV with exact (17-digit) numbers; returns the path."""
+    if len(recordings) != 1:
+        raise FileFormatError(
+            path, f"CSV holds one recording, got {len(recordings)}; write HDF5 for several"
+        )
+    rec = recordings[0]
+    file = Path(path)
+    header = [
+        "# myodrive-csv 1",
+        f"# fs_hz = {rec.fs!r}",
+        f"# t0_s = {rec.t0!r}",
+        f"# name = {json.dumps(rec.name)}",
+        f"# metadata = {json.dumps(dict(rec.metadata), default=str)}",
+        ",".join(
+            ["time_s"]
+            + [f"{lab} [{unit}]" for lab, unit in zip(rec.labels, rec.units, strict=True)]
+        ),
+    ]
+    table = np.vstack([rec.times(), rec.data]).T
+    with file.open("w", encoding="utf-8", newline="\n") as handle:
+        handle.write("\n".join(header) + "\n")
+        np.savetxt(handle, table, delimiter=",", fmt="%.17g")
+    return file

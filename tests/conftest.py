@@ -1,0 +1,35 @@
+"""Shared fixtures: the real recordings beside the project, and small synthetic signals."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from myodrive.recording import Recording
+
+DATA_DIR = Path(
+    os.environ.get("MYODRIVE_DATA", Path(__file__).resolve().parents[1].parent / "shared" / "data")
+)
+
+
+def data_path(*parts: str) -> Path:
+    """A path under the shared data folder; skips the test when it is absent."""
+    path = DATA_DIR.joinpath(*parts)
+    if not path.exists():
+        pytest.skip(f"real data not available: {path} is absent (set MYODRIVE_DATA)")
+    return path
+
+
+@pytest.fixture
+def rng() -> np.random.Generator:
+    return np.random.default_rng(12345)
+
+
+@pytest.fixture
+def noise_recording(rng: np.random.Generator) -> Recording:
+    """3 channels of white noise with DC offsets, 4 s at 2 kHz."""
+    data = rng.standard_normal((3, 8000)) + np.array([[0.5], [-2.0], [10.0]])
+    return Recording(data, 2000.0, ("a", "b", "c"), ("mV", "mV", "uV"), name="noise")

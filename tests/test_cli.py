@@ -1,0 +1,101 @@
+"""The command line: JSON schema of info, conversions, user errors as one line + exit 2."""
+
+import json
+
+import numpy as np
+import pytest
+
+from myodrive import io
+from myodrive.cli.main import run
+from tests.conftest import data_path
+
+
+def call(capsys, *argv):
+    with pytest.raises(SystemExit) as exit_info:
+        run(list(argv))
+    captured = capsys.readouterr()
+    return exit_info.value.code, captured.out, captured.err
+
+
+def test_info_json_on_the_builtin_sample(capsys):
+    code, out, _ = call(capsys, "info", "--json")
+    assert code == 0
+    report = json.loads(out)
+    assert report["path"] == "builtin:sample-emg"
+    emg, angle = report["recordings"]
+    assert set(emg) == {"name", "fs", "n_samples", "duration_s", "channels"}
+    assert (emg["fs"], emg["n_samples"], emg["duration_s"]) == (1000.0, 10000, 10.0)
+    assert emg["channels"][0] == {"label": "RF", "unit": "mV", "nan_count": 0}
+    assert (angle["name"], angle["fs"], angle["n_samples"]) == ("goniometer", 50.0, 500)
+
+
+def test_info_table(capsys):
+    code, out, _ = call(capsys, "info", "builtin:sample-emg")
+    assert code == 0 and "goniometer" in out and "FX" in out
+
+
+def test_info_json_on_a_real_file(capsys):
+    path = data_path("uci_lower_limb", "N_TXT", "1Nmar.txt")
+    code, out, _ = call(capsys, "info", str(path), "--json")
+    report = json.loads(out)
+    assert code == 0
+    assert [(r["name"], r["fs"], r["n_samples"]) for r in report["recordings"]] == [
+        ("emg", 1000.0, 5681),
+        ("goniometer", 50.0, 285),
+    ]
+
+
+def test_convert_and_preprocess(tmp_path, capsys):
+    target = tmp_path / "sample.h5"
+    assert call(capsys, "convert", "builtin:sample-emg", str(target))[0] == 0
+    assert [r.name for r in io.read(target)] == ["emg", "goniometer"]
+    csv = tmp_path / "emg.csv"
+    assert call(capsys, "convert", str(target), str(csv), "--name", "emg")[0] == 0
+    pipeline = tmp_path / "envelope.toml"
+    pipeline.write_text(
+        '[[steps]]\nkind = "offset"\n\n[[steps]]\nkind = "envelope"\ncutoff_hz = 2.0\n'
+    )
+    out = tmp_path / "env.h5"
+    code, _, err = call(
+        capsys, "preprocess", str(csv), str(out), "--pipeline", str(pipeline), "--mode", "causal"
+    )
+    assert code == 0, err
+    envelope = io.read_one(out)
+    assert envelope.labels == ("RF", "ST") and np.all(envelope.data[:, 2000:] > 0)
+
+
+def test_plot_writes_a_png(tmp_path, capsys):
+    figure = tmp_path / "fig.png"
+    assert call(capsys, "plot", "builtin:sample-emg", "--out", str(figure))[0] == 0
+    assert figure.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.mark.parametrize(
+    ("argv", "needle"),
+    [
+        (["info", "missing.csv"], "missing.csv: no such file"),
+        (["info", "bad.xyz"], "unknown extension"),
+        (["info", "empty.csv"], "empty"),
+        (["info", "garbled.csv"], "line 4, column 2"),
+        (["info", "norate.csv"], "sampling rate"),
+        (["info", "--bogus"], "No such option"),
+        (["info", "builtin:nothing"], "unknown built-in"),
+        (["convert", "builtin:sample-emg", "out.csv"], "CSV holds one recording"),
+        (["preprocess", "builtin:sample-emg", "o.h5", "--pipeline", "bad.toml"], "cutoff_hz"),
+        (
+            ["preprocess", "builtin:sample-emg", "o.h5", "--pipeline", "nope.toml"],
+            "no such pipeline",
+        ),
+    ],
+)
+def test_user_errors_are_one_line_and_exit_2(tmp_path, capsys, monkeypatch, argv, needle):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "bad.xyz").write_text("x")
+    (tmp_path / "empty.csv").write_text("")
+    (tmp_path / "garbled.csv").write_text("# fs_hz = 100\na,b\n1,2\n3,x\n")
+    (tmp_path / "norate.csv").write_text("a,b\n1,2\n")
+    (tmp_path / "bad.toml").write_text('[[steps]]\nkind = "lowpass"\n')
+    code, _, err = call(capsys, *argv)
+    assert code == 2
+    assert err.count("\n") == 1 and err.startswith("myodrive: error: ")
+    assert needle in err
