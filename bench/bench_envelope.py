@@ -58,7 +58,7 @@ def throughput(hours: float, chunk_s: float) -> dict[str, float]:
                 ours += time.perf_counter() - start
                 checksum += float(out[0, -1])
             else:
-                raw, zi = signal.sosfilt(sos, chunk, axis=-1, zi=zi)
+                _, zi = signal.sosfilt(sos, chunk, axis=-1, zi=zi)
                 baseline += time.perf_counter() - start
         total += chunk.size
     return {
@@ -92,7 +92,8 @@ def machine() -> str:
             if line.startswith("model name"):
                 model = line.split(":", 1)[1].strip()
                 break
-    return f"{model}; Python {platform.python_version()}; numpy {np.__version__}; scipy {scipy.__version__}"
+    versions = f"numpy {np.__version__}; scipy {scipy.__version__}"
+    return f"{model}; Python {platform.python_version()}; {versions}"
 
 
 def main() -> None:

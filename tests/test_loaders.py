@@ -58,6 +58,16 @@ def test_uci_spanish_names_and_channel_numbering():
     assert angle.fs == 1000.0 and angle.n_samples == 12973
 
 
+def test_uci_duplicate_recordings_are_recognisable():
+    digests = {
+        name: io.read(data_path("uci_lower_limb", "N_TXT", name))[0].metadata["samples_sha1"]
+        for name in ("1Nsen.txt", "2Nsen.txt", "1Npie.txt", "2Npie.txt", "3Nsen.txt")
+    }
+    assert digests["1Nsen.txt"] == digests["2Nsen.txt"]
+    assert digests["1Npie.txt"] == digests["2Npie.txt"]
+    assert len(set(digests.values())) == 3
+
+
 def test_uci_short_last_row():
     emg, angle = io.read(data_path("uci_lower_limb", "N_TXT", "4Nsen.txt"))
     assert emg.n_samples == 15601 and angle.n_samples == 780
@@ -160,6 +170,7 @@ def test_every_myo_file():
     folder = data_path("myo_gestures", "myo_dataset")
     recordings = load_myo_dataset(folder)
     assert len(recordings) == 20
+    assert [r.name for r in io.read(folder)] == [r.name for r in recordings]
     for rec in recordings:
         r, c = rec.metadata["repetition"], rec.metadata["gesture_class"]
         lines = (folder / f"R_{r}_C_{c}_EMG.csv").read_text().splitlines()

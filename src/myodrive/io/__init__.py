@@ -103,7 +103,9 @@ def read(path: str | Path, *, format: str | None = None, **options: Any) -> list
     Parameters
     ----------
     path
-        The file; its extension (or ``format``) selects the reader.
+        The file; its extension (or ``format``) selects the reader. A folder of Myo
+        gesture files (``R_<r>_C_<c>_EMG.csv``) is read whole, sorted by class and
+        repetition.
     format
         Force a reader by name (a key of :data:`FORMATS`).
     **options
@@ -115,6 +117,13 @@ def read(path: str | Path, *, format: str | None = None, **options: Any) -> list
     FileNotFoundError, UnknownFormatError, FileFormatError
         A missing file, an unknown format, malformed content.
     """
+    folder = Path(path)
+    if folder.is_dir():
+        if format in (None, "myo") and any(looks_like_myo(p) for p in folder.iterdir()):
+            return load_myo_dataset(folder)
+        raise UnknownFormatError(
+            folder, "a folder; only a folder of Myo gesture files is read whole"
+        )
     file = existing_file(path)
     reader, _ = FORMATS[_format_for(file, format, reading=True)]
     try:

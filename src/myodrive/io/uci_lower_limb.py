@@ -15,12 +15,16 @@ Quirks handled (see the data set's README):
   count), or as logged at 1000 Hz with ``goniometer="logged"``;
 - angle rows running past the EMG (empty EMG fields) and a last row holding only the
   four EMG values;
+- identical recordings under two names (the ``sen`` and ``pie`` files of subjects 1N and
+  2N): ``metadata["samples_sha1"]``, a digest of the data rows, is equal for such files,
+  so a per-subject report can count them once;
 - a stray character glued to a number (``7.5V`` in 1Nmar.txt): the cell is set to NaN
   and reported in ``metadata["corrupt_cells"]`` (never silently repaired).
 """
 
 from __future__ import annotations
 
+import hashlib
 import re
 from pathlib import Path
 from typing import Literal
@@ -181,6 +185,7 @@ def load_uci_txt(
         "source": SOURCE,
         "file": file.name,
         "header_names": [c["name"] for c in channels],
+        "samples_sha1": hashlib.sha1("\n".join(lines[first:]).encode()).hexdigest(),
     }
     if corrupt:
         base["corrupt_cells"] = corrupt
