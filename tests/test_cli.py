@@ -18,7 +18,7 @@ def call(capsys, *argv):
 
 
 def test_info_json_on_the_builtin_sample(capsys):
-    code, out, _ = call(capsys, "info", "--json")
+    code, out, _ = call(capsys, "info", "builtin:sample-emg", "--json")
     assert code == 0
     report = json.loads(out)
     assert report["path"] == "builtin:sample-emg"
@@ -27,6 +27,16 @@ def test_info_json_on_the_builtin_sample(capsys):
     assert (emg["fs"], emg["n_samples"], emg["duration_s"]) == (1000.0, 10000, 10.0)
     assert emg["channels"][0] == {"label": "RF", "unit": "mV", "nan_count": 0}
     assert (angle["name"], angle["fs"], angle["n_samples"]) == ("goniometer", 50.0, 500)
+
+
+def test_info_defaults_to_the_cockroach_data(capsys):
+    code, out, _ = call(capsys, "info", "--json")
+    report = json.loads(out)
+    assert code == 0 and report["path"] == "builtin:cockroach-ctr"
+    assert [(r["name"], r["fs"]) for r in report["recordings"]] == [
+        ("emg", 10000.0),
+        ("angle", 250.0),
+    ]
 
 
 def test_info_table(capsys):
@@ -99,3 +109,80 @@ def test_user_errors_are_one_line_and_exit_2(tmp_path, capsys, monkeypatch, argv
     assert code == 2
     assert err.count("\n") == 1 and err.startswith("myodrive: error: ")
     assert needle in err
+
+
+def test_demo_writes_figures_and_summary(tmp_path, capsys):
+    out = tmp_path / "demo"
+    code, _, err = call(capsys, "demo", "--out", str(out), "--budget", "20", "--json")
+    assert code == 0, err
+    summary = json.loads((out / "summary.json").read_text())
+    for key, kind in {
+        "dataset": str,
+        "reference": str,
+        "evaluations": int,
+        "error_initial": float,
+        "error_best": float,
+        "rms_deg_best": float,
+        "params_best": dict,
+    }.items():
+        assert isinstance(summary[key], kind), key
+    assert summary["dataset"] == "cockroach-ctr" and summary["reference"] == "quarter"
+    assert summary["evaluations"] == 20 and summary["error_best"] <= summary["error_initial"]
+    assert set(summary["params_best"]) == {
+        f"{m}_{p}"
+        for m in ("levator", "depressor")
+        for p in ("input_gain", "controller_gain", "leak")
+    }
+    for figure in ("transform.png", "angles.png", "duty_vs_emg.png", "search.png"):
+        assert (out / figure).read_bytes()[:4] == b"\x89PNG"
+
+
+def test_simulate_one_parameter_set(tmp_path, capsys):
+    params = tmp_path / "p.toml"
+    params.write_text(
+        'transform = "pulse"\n[params]\nlevator_pulse_gain = 4.0\nlevator_leak = 0.3\n'
+        "depressor_pulse_gain = 6.0\ndepressor_leak = 0.2\n"
+    )
+    code, out, err = call(
+        capsys,
+        "simulate",
+        "--params",
+        str(params),
+        "--out",
+        str(tmp_path / "s"),
+        "--noise",
+        "off",
+        "--json",
+    )
+    assert code == 0, err
+    summary = json.loads(out)
+    assert summary["transform"] == "pulse" and summary["evaluations"] == 1 and not summary["noise"]
+    again = json.loads(
+        call(
+            capsys,
+            "simulate",
+            "--params",
+            str(params),
+            "--out",
+            str(tmp_path / "s2"),
+            "--noise",
+            "off",
+            "--json",
+        )[1]
+    )
+    assert again["error_best"] == summary["error_best"]  # noise off: deterministic
+
+
+@pytest.mark.parametrize(
+    ("text", "needle"),
+    [
+        ("levator_input_gain = 1.0\n", "missing"),
+        ('transform = "warp"\n', "--transform"),
+        ("levator_input_gain = [1\n", "not valid TOML"),
+    ],
+)
+def test_simulate_refuses_bad_parameter_files(tmp_path, capsys, text, needle):
+    params = tmp_path / "bad.toml"
+    params.write_text(text)
+    code, _, err = call(capsys, "simulate", "--params", str(params), "--out", str(tmp_path / "x"))
+    assert code == 2 and needle in err

@@ -1,4 +1,4 @@
-"""``myodrive`` commands: info, convert, preprocess, plot.
+"""``myodrive`` commands: info, convert, preprocess, plot, demo, simulate.
 
 A user error (missing or unreadable file, malformed content, unknown format, bad
 option) prints one line naming the file and the problem and exits with code 2;
@@ -33,7 +33,7 @@ app = typer.Typer(
 console = Console()
 
 PathArg = Annotated[
-    str, typer.Argument(help="A recording file, or builtin:NAME (builtin:sample-emg).")
+    str, typer.Argument(help="A recording file, or builtin:NAME (cockroach-ctr, sample-emg).")
 ]
 NameOpt = Annotated[
     str | None, typer.Option("--name", help="Use only the recording with this name.")
@@ -139,6 +139,12 @@ def plot(
         raise FileNotFoundError(f"{out.parent}: no such folder")
     plot_recordings(recordings, out, title=path)
     console.print(f"wrote {out}")
+
+
+from myodrive.cli.insect import demo, simulate  # noqa: E402
+
+app.command()(demo)
+app.command()(simulate)
 
 
 def _fail(message: str) -> None:

@@ -1,6 +1,10 @@
 """Built-in data sets, addressed as ``builtin:NAME`` wherever a path is accepted, and the
 location of the real recordings that live beside the project.
 
+``builtin:cockroach-ctr`` (the default)
+    Levator and depressor EMG of the cockroach coxa-trochanter joint at 10 kHz and the
+    joint angle from 250 Hz video (:func:`myodrive.datasets.cockroach.cockroach_ctr`).
+
 ``builtin:sample-emg``
     A small synthetic seated leg-extension: 2 EMG channels at 1000 Hz and a knee
     goniometer at 50 Hz (two rate groups), generated bit for bit from a fixed seed
@@ -13,13 +17,17 @@ import os
 from collections.abc import Callable
 from pathlib import Path
 
+from myodrive.datasets.cockroach import cockroach_ctr
 from myodrive.datasets.sample import sample_emg
 from myodrive.errors import ParameterError
 from myodrive.recording import Recording
 
 PREFIX = "builtin:"
-BUILTIN: dict[str, Callable[[], list[Recording]]] = {"sample-emg": sample_emg}
-DEFAULT = "sample-emg"
+BUILTIN: dict[str, Callable[[], list[Recording]]] = {
+    "cockroach-ctr": cockroach_ctr,
+    "sample-emg": sample_emg,
+}
+DEFAULT = "cockroach-ctr"
 
 
 def is_builtin(spec: str) -> bool:

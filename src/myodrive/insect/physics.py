@@ -1,0 +1,105 @@
+"""Pure physical laws of the pneumatic joint, compiled with numba (scalars in, scalars out).
+
+All pressures are absolute [Pa] unless named gauge; flows are mass flows [kg/s].
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+
+@numba.njit(cache=True, inline="always", error_model="numpy")
+def orifice_mass_flow(p_up: float, p_down: float, q: float, b: float) -> float:
+    """ISO 6358 mass flow through an open valve [kg/s], positive from ``p_up`` to ``p_down``.
+
+    ``q`` = C rho_0 sqrt(T_0 / T) [kg/(s Pa)] (sonic conductance times reference density);
+    choked (``p_down / p_up <= b``): ``q p_up``; subsonic:
+    ``q p_up sqrt(1 - ((r - b) / (1 - b))^2)``. Reverse pressure gives reverse flow.
+    """
+    sign = 1.0
+    high, low = p_up, p_down
+    if high < low:
+        sign, high, low = -1.0, p_down, p_up
+    if high <= 0.0:
+        return 0.0
+    ratio = low / high
+    flow = q * high
+    if ratio > b:
+        x = (ratio - b) * (1.0 / (1.0 - b))
+        flow *= math.sqrt(max(0.0, 1.0 - x * x))
+    return sign * flow
+
+
+@numba.njit(cache=True, inline="always", error_model="numpy")
+def bpa_force(
+    gauge_pa: float, contraction: float, area: float, a: float, b: float, k: float
+) -> float:
+    """Tondu-Lopez BPA force [N]: ``pi r0^2 p [a (1 - k eps)^2 - b]``, never negative.
+
+    a = 3 / tan^2(alpha0), b = 1 / sin^2(alpha0) (braid angle alpha0), k the end-effect
+    factor (Tondu & Lopez 2000, IEEE Control Syst Mag 20(2):15-38). A BPA cannot push:
+    the force is 0 below atmospheric pressure and beyond the zero-force contraction.
+    """
+    if gauge_pa <= 0.0:
+        return 0.0
+    shortening = 1.0 - k * contraction
+    if shortening <= 0.0:
+        return 0.0
+    force = area * gauge_pa * (a * shortening * shortening - b)
+    return force if force > 0.0 else 0.0
+
+
+@numba.njit(cache=True, inline="always", error_model="numpy")
+def bpa_volume(contraction: float, rest_volume: float, b: float, cos2: float) -> float:
+    """Braid-geometry BPA volume [m^3]: ``V0 (1 - eps)(1 - (1 - eps)^2 cos^2 a0) / sin^2 a0``.
+
+    A cylinder of fixed braid-fibre length: V(0) = V0 = pi r0^2 L0 (b = 1 / sin^2 a0).
+    """
+    s = 1.0 - contraction
+    return rest_volume * b * s * (1.0 - s * s * cos2)
+
+
+@numba.njit(cache=True, inline="always", error_model="numpy")
+def bpa_volume_slope(contraction: float, rest_volume: float, b: float, cos2: float) -> float:
+    """dV / d(eps) [m^3]: ``V0 (3 (1 - eps)^2 cos^2 a0 - 1) / sin^2 a0``."""
+    s = 1.0 - contraction
+    return rest_volume * b * (3.0 * s * s * cos2 - 1.0)
+
+
+@numba.njit(cache=True, inline="always", error_model="numpy")
+def _splitmix(z: np.uint64) -> np.uint64:
+    z = z + np.uint64(0x9E3779B97F4A7C15)
+    z = (z ^ (z >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
+    z = (z ^ (z >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
+    return z ^ (z >> np.uint64(31))
+
+
+@numba.njit(cache=True, error_model="numpy")
+def gaussian_pair(seed: np.uint64, tick: int, channel: int) -> tuple[float, float]:
+    """Two independent standard normal numbers for (seed, tick, channel), counter-based
+    (SplitMix64 + Box-Muller): the same values wherever and in whatever order they are asked
+    for, so the batch kernel and the streaming runner see the same noise."""
+    counter = np.uint64(tick) * np.uint64(16) + np.uint64(2 * channel)
+    z1 = _splitmix(seed ^ _splitmix(counter))
+    z2 = _splitmix(seed ^ _splitmix(counter + np.uint64(1)))
+    u1 = ((z1 >> np.uint64(11)) + np.uint64(1)) * (1.0 / 9007199254740993.0)
+    u2 = (z2 >> np.uint64(11)) * (1.0 / 9007199254740992.0)
+    radius = math.sqrt(-2.0 * math.log(u1))
+    angle = 2.0 * math.pi * u2
+    return radius * math.cos(angle), radius * math.sin(angle)
+
+
+@numba.njit(cache=True, error_model="numpy")
+def gaussian(seed: np.uint64, tick: int, channel: int) -> float:
+    """One standard normal number for (seed, tick, channel) (see :func:`gaussian_pair`)."""
+    return gaussian_pair(seed, tick, channel)[0]
+
+
+@numba.njit(cache=True, inline="always", error_model="numpy")
+def quantise(value: float, step: float, low: float, high: float) -> float:
+    """ADC reading: nearest multiple of ``step``, clipped to [low, high]."""
+    reading = round(value / step) * step
+    return min(max(reading, low), high)

@@ -1,0 +1,243 @@
+"""Physical parameters of the simulated Robot V coxa-trochanter (CTr) joint.
+
+Robot V (Kingsley, Quinn & Ritzmann 2006, IROS) is a cockroach-like robot 20 times the size
+of *Blaberus discoidalis*, actuated by Festo braided pneumatic actuators (BPAs, "fluidic
+muscles") with separate on/off inlet and exhaust valves. Every value below states its source
+or the reason for it; values marked *assumed* are engineering estimates for a robot of this
+size, not measurements of Robot V.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field
+
+from myodrive.recording import FloatArray
+
+P_ATM_PA = 101_325.0
+R_AIR = 287.05  # specific gas constant of dry air [J/(kg K)]
+RHO_ANR = 1.185  # density of air at ISO 8778 reference conditions (20 C, 1 atm) [kg/m^3]
+T_ANR_K = 293.15
+
+
+class RobotParams(BaseModel):
+    """The simulated CTr joint: valves, BPAs, geometry, joint mechanics and sensors.
+
+    All fields are SI unless the name says otherwise (``_kpa``, ``_deg``, ``_ms``).
+    """
+
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+    # --- air supply ------------------------------------------------------------------
+    supply_kpa: float = Field(
+        600.0,
+        gt=0,
+        le=800,
+        description=(
+            "Supply (gauge) [kPa]: the DMSP's maximum operating pressure, 6 bar (Festo DMSP "
+            "datasheet), at which its force figures are given."
+        ),
+    )
+    supply_ripple_kpa: float = Field(
+        8.0,
+        ge=0,
+        description=(
+            "Ripple amplitude of the regulated supply [kPa]: compressor cycling through a "
+            "regulator, assumed ~1.5 % of the set pressure; updated once per control tick."
+        ),
+    )
+    supply_ripple_hz: float = Field(0.7, gt=0, description="Ripple frequency [Hz] (assumed).")
+    temperature_k: float = Field(293.15, gt=0, description="Air temperature [K] (room).")
+    polytropic_index: float = Field(
+        1.0,
+        ge=1.0,
+        le=1.4,
+        description=(
+            "1 = isothermal filling, the usual assumption for BPAs whose thin walls exchange "
+            "heat quickly (Tondu & Lopez 2000, IEEE Control Syst Mag 20:15-38); 1.4 = adiabatic."
+        ),
+    )
+    # --- valves (ISO 6358 flow) ----------------------------------------------------------
+    inlet_conductance: float = Field(
+        4.0e-9,
+        gt=0,
+        description=(
+            "Sonic conductance C of the inlet valve [m^3/(s Pa)], 0.4 dm^3/(s bar): a fast "
+            "3/2 solenoid valve of about 100 l/min standard nominal flow (assumed; the class of "
+            "valve that switches fast enough for PWM)."
+        ),
+    )
+    exhaust_conductance: float = Field(
+        4.0e-9,
+        gt=0,
+        description=(
+            "Sonic conductance of the exhaust valve [m^3/(s Pa)], same valve type (assumed)."
+        ),
+    )
+    critical_ratio: float = Field(
+        0.3,
+        gt=0,
+        lt=1,
+        description=("ISO 6358 critical pressure ratio b, 0.2-0.5 for small valves (assumed 0.3)."),
+    )
+    valve_open_delay_ms: float = Field(
+        3.0,
+        ge=0,
+        description=(
+            "Pull-in delay [ms]: the command must last this long before the valve opens; a "
+            "few ms, consistent with the seed's valves being useful up to ~100 Hz PWM."
+        ),
+    )
+    valve_close_delay_ms: float = Field(4.0, ge=0, description="Drop-out delay [ms] (same reason).")
+    # --- BPA (Festo DMSP-20) ------------------------------------------------------------
+    bpa_radius_m: float = Field(0.010, gt=0, description="DMSP-20 inner radius [m] (20 mm bore).")
+    bpa_length_m: float = Field(
+        0.20,
+        gt=0,
+        description=(
+            "Rest length [m] (assumed for a 20x-scale leg; with the moment arm it maps the "
+            "35-100 deg range onto 2-19 % contraction, inside the DMSP's usable 25 %)."
+        ),
+    )
+    braid_angle_deg: float = Field(
+        25.3,
+        gt=0,
+        lt=54.7,
+        description=(
+            "Braid angle at rest [deg], fitted so that the Tondu-Lopez model gives 1500 N at "
+            "600 kPa and 0 % contraction for the 20 mm bore (Festo DMSP datasheet)."
+        ),
+    )
+    contraction_factor: float = Field(
+        1.446,
+        gt=1,
+        description=(
+            "Tondu-Lopez end-effect factor k, fitted so that force vanishes at 25 % "
+            "contraction at any pressure (Festo DMSP: usable contraction about 25 %)."
+        ),
+    )
+    dead_volume_m3: float = Field(
+        1.0e-5, ge=0, description="Hose and fittings [m^3] (10 ml, assumed)."
+    )
+    # --- geometry and joint -------------------------------------------------------------
+    moment_arm_m: float = Field(0.03, gt=0, description="Pulley radius of both BPAs [m] (assumed).")
+    min_contraction: float = Field(
+        0.02,
+        ge=0,
+        lt=0.25,
+        description=(
+            "Contraction of each BPA at the end of the range where it is longest [1]: a small "
+            "pre-tension so neither muscle goes slack."
+        ),
+    )
+    inertia_kgm2: float = Field(
+        0.012,
+        gt=0,
+        description=(
+            "Femur + tibia about the CTr axis [kg m^2]: ~0.6 kg at a 0.14 m radius of gyration "
+            "for a leg 20x the cockroach's (assumed)."
+        ),
+    )
+    damping_nms: float = Field(
+        0.08, ge=0, description="Viscous damping [N m s/rad] (bearings, BPA hysteresis; assumed)."
+    )
+    friction_nm: float = Field(
+        0.3,
+        ge=0,
+        description=(
+            "Coulomb torque of the foot's furniture slider on the oiled plate [N m]: "
+            "mu ~ 0.15 x ~5 N leg load x 0.4 m lever (assumed)."
+        ),
+    )
+    friction_smoothing_rad_s: float = Field(
+        0.05,
+        gt=0,
+        description=(
+            "Velocity scale [rad/s] of the smoothed Coulomb friction T_f w / (|w| + w_s)."
+        ),
+    )
+    stop_min_deg: float = Field(
+        35.0, description="Hard stop [deg] (the seed: robot range 35-100 deg)."
+    )
+    stop_max_deg: float = Field(100.0, description="Hard stop [deg].")
+    initial_angle_deg: float = Field(60.0, description="Angle at the start of an evaluation [deg].")
+    initial_angle_spread_deg: float = Field(
+        3.0, ge=0, description="Random spread (s.d.) of the start angle with noise on [deg]."
+    )
+    # --- sensors ------------------------------------------------------------------------
+    pressure_noise_kpa: float = Field(
+        1.5, ge=0, description="Pressure sensor noise s.d. [kPa] (assumed)."
+    )
+    pressure_step_kpa: float = Field(
+        1000.0 / 4096, gt=0, description="12-bit ADC over 0-1000 kPa [kPa]."
+    )
+    angle_noise_deg: float = Field(
+        0.15, ge=0, description="Angle potentiometer noise s.d. [deg] (assumed)."
+    )
+    angle_step_deg: float = Field(360.0 / 4096, gt=0, description="12-bit ADC over one turn [deg].")
+    # --- integration --------------------------------------------------------------------
+    substeps: int = Field(
+        10,
+        ge=2,
+        le=100,
+        description=(
+            "Physics steps per 559 Hz control tick: 10 gives 5.59 kHz and a PWM resolution of "
+            "1/100 of the 55.9 Hz period."
+        ),
+    )
+
+    def bpa_rest_volume_m3(self) -> float:
+        """Volume of one BPA at rest length [m^3]: pi r0^2 L0."""
+        return math.pi * self.bpa_radius_m**2 * self.bpa_length_m
+
+    def contraction_span(self) -> float:
+        """Change in contraction over the joint's range [1]: r (stop_max - stop_min) / L0."""
+        return (
+            self.moment_arm_m
+            * math.radians(self.stop_max_deg - self.stop_min_deg)
+            / self.bpa_length_m
+        )
+
+    def packed(self) -> FloatArray:
+        """The constants as the float array the compiled kernels read (see ``kernel.R_*``)."""
+        alpha = math.radians(self.braid_angle_deg)
+        return np.array(
+            [
+                (self.supply_kpa * 1e3) + P_ATM_PA,
+                self.supply_ripple_kpa * 1e3,
+                self.supply_ripple_hz,
+                R_AIR * self.temperature_k,
+                self.polytropic_index,
+                self.inlet_conductance * RHO_ANR * math.sqrt(T_ANR_K / self.temperature_k),
+                self.exhaust_conductance * RHO_ANR * math.sqrt(T_ANR_K / self.temperature_k),
+                self.critical_ratio,
+                self.valve_open_delay_ms * 1e-3,
+                self.valve_close_delay_ms * 1e-3,
+                math.pi * self.bpa_radius_m**2,
+                3.0 / math.tan(alpha) ** 2,
+                1.0 / math.sin(alpha) ** 2,
+                self.contraction_factor,
+                math.cos(alpha) ** 2,
+                self.bpa_rest_volume_m3(),
+                self.dead_volume_m3,
+                self.bpa_length_m,
+                self.moment_arm_m,
+                self.min_contraction,
+                self.inertia_kgm2,
+                self.damping_nms,
+                self.friction_nm,
+                self.friction_smoothing_rad_s,
+                math.radians(self.stop_min_deg),
+                math.radians(self.stop_max_deg),
+                math.radians(self.initial_angle_deg),
+                math.radians(self.initial_angle_spread_deg),
+                self.pressure_noise_kpa,
+                self.pressure_step_kpa,
+                self.angle_noise_deg,
+                self.angle_step_deg,
+                float(self.substeps),
+                P_ATM_PA,
+            ]
+        )

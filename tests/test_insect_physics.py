@@ -1,0 +1,138 @@
+"""The simulated joint's physics against closed forms and datasheet figures."""
+
+import math
+
+import numpy as np
+import pytest
+
+from myodrive.insect.data import InsectData
+from myodrive.insect.kernel import R_B, R_N, R_PSUP, R_QEX, R_QIN, R_RT, R_TOFF, R_TON
+from myodrive.insect.physics import bpa_force, bpa_volume, orifice_mass_flow
+from myodrive.insect.plant import SimulatedRobot
+from myodrive.insect.robot import P_ATM_PA, RobotParams
+from myodrive.insect.stream import RobotStream
+
+FS = 10_000 / math.sqrt(20) / 4  # control rate [Hz]
+CLAMPED = RobotParams(inertia_kgm2=1e9)  # a joint that cannot move: an isometric clamp
+
+
+def quiet_data(n_ticks=2000):
+    return InsectData.from_arrays(np.zeros((2, n_ticks)), np.full(n_ticks // 10, 60.0), FS)
+
+
+def plant(robot=CLAMPED, kind="standard"):
+    return SimulatedRobot(quiet_data(), robot=robot, noise=False, kind=kind)
+
+
+def run_forced(stream, ticks, inlet_lev, exhaust_lev):
+    rows = [stream.step(0.0, 0.0, (inlet_lev, 0.0, exhaust_lev, 1.0)).fields for _ in range(ticks)]
+    return np.vstack(rows)
+
+
+def levator_volume(robot: RobotParams, angle_deg: float) -> float:
+    eps = (
+        robot.min_contraction
+        + robot.moment_arm_m * math.radians(robot.stop_max_deg - angle_deg) / robot.bpa_length_m
+    )
+    alpha = math.radians(robot.braid_angle_deg)
+    return (
+        bpa_volume(eps, robot.bpa_rest_volume_m3(), 1 / math.sin(alpha) ** 2, math.cos(alpha) ** 2)
+        + robot.dead_volume_m3
+    )
+
+
+def test_tondu_model_gives_the_datasheet_figures():
+    robot = RobotParams()
+    packed = robot.packed()
+    area, a, b, k = (packed[i] for i in (10, 11, 12, 13))
+    assert bpa_force(600e3, 0.0, area, a, b, k) == pytest.approx(1500.0, rel=0.01)  # DMSP-20
+    assert bpa_force(600e3, 0.25, area, a, b, k) < 0.01 * 1500.0  # usable contraction 25 %
+    assert bpa_force(300e3, 0.0, area, a, b, k) == pytest.approx(750.0, rel=0.01)
+    forces = [bpa_force(600e3, e, area, a, b, k) for e in np.linspace(0, 0.25, 11)]
+    assert np.all(np.diff(forces) < 0)  # force falls with contraction
+    assert bpa_force(0.0, 0.1, area, a, b, k) == 0.0 and bpa_force(600e3, 0.4, area, a, b, k) == 0.0
+    assert robot.contraction_span() + robot.min_contraction < 0.25
+
+
+def test_orifice_flow_choked_and_subsonic():
+    q, b = 5e-9, 0.3
+    assert orifice_mass_flow(7e5, 1e5, q, b) == pytest.approx(q * 7e5)  # choked: ratio < b
+    assert orifice_mass_flow(7e5, 7e5, q, b) == 0.0
+    assert orifice_mass_flow(1e5, 7e5, q, b) == pytest.approx(-q * 7e5)  # reverse
+    mid = orifice_mass_flow(7e5, 0.65 * 7e5, q, b)
+    assert mid == pytest.approx(q * 7e5 * math.sqrt(1 - ((0.65 - b) / (1 - b)) ** 2))
+
+
+def test_exhaust_decay_is_the_leaky_integrators_exponential():
+    """Exhaust held open, inlet shut, joint clamped: while the exhaust is choked the outflow
+    is q p, so p(t) = p0 exp(-t / tau) with tau = V / (n R T q)."""
+    p = plant()
+    stream = RobotStream(p, p.space.initial, seed=0)
+    run_forced(stream, 900, inlet_lev=1.0, exhaust_lev=0.0)  # fill to the supply
+    rows = run_forced(stream, 400, inlet_lev=0.0, exhaust_lev=1.0)
+    absolute = rows[:, 4] * 1e3 + P_ATM_PA
+    t = np.arange(rows.shape[0]) / FS
+    choked = (
+        (absolute > 1.2 * P_ATM_PA / p._packed[R_B]) & (absolute < 0.95 * absolute[0]) & (t > 0.01)
+    )
+    slope = np.polyfit(t[choked], np.log(absolute[choked]), 1)[0]
+    volume = levator_volume(CLAMPED, CLAMPED.initial_angle_deg)
+    tau = volume / (p._packed[R_N] * p._packed[R_RT] * p._packed[R_QEX])
+    assert -1 / slope == pytest.approx(tau, rel=0.005)
+    assert 0.05 < tau < 0.5  # a leak of a few tenths of a second
+
+
+def test_fill_is_a_ramp_while_the_inlet_is_choked():
+    """Inlet open from atmosphere: choked inflow q p_s gives dp/dt = n R T q p_s / V."""
+    p = plant()
+    stream = RobotStream(p, p.space.initial, seed=0)
+    rows = run_forced(stream, 40, inlet_lev=1.0, exhaust_lev=0.0)
+    absolute = rows[:, 4] * 1e3 + P_ATM_PA
+    t = np.arange(rows.shape[0]) / FS
+    choked = (absolute > 1.05 * P_ATM_PA) & (absolute < 0.95 * p._packed[R_B] * p._packed[R_PSUP])
+    slope = np.polyfit(t[choked], absolute[choked], 1)[0]
+    volume = levator_volume(CLAMPED, CLAMPED.initial_angle_deg)
+    expected = p._packed[R_N] * p._packed[R_RT] * p._packed[R_QIN] * p._packed[R_PSUP] / volume
+    assert slope == pytest.approx(expected, rel=0.005)
+
+
+@pytest.mark.parametrize("duty", [0.2, 0.25, 0.5, 0.735])
+def test_pwm_mean_duty_and_valve_delays(duty):
+    """55.9 Hz PWM of 100 substeps: the command is on for ceil(d P) of them; the valve opens
+    ceil(t_on/dt) substeps late and closes ceil(t_off/dt) late, so it is open for
+    ceil(d P) + ceil(t_off/dt) - ceil(t_on/dt) substeps of every period."""
+    p = plant()
+    stream = RobotStream(p, p.space.initial, seed=0)
+    rows = run_forced(stream, 10 * 60, inlet_lev=duty, exhaust_lev=0.0)[100:]  # whole periods
+    period = 10 * CLAMPED.substeps
+    dt = 1 / (FS * CLAMPED.substeps)
+    command = rows[:, 13].mean()
+    assert command == pytest.approx(math.ceil(duty * period) / period, abs=1e-12)
+    extra = math.ceil(p._packed[R_TOFF] / dt) - math.ceil(p._packed[R_TON] / dt)
+    assert rows[:, 8].mean() == pytest.approx(
+        (math.ceil(duty * period) + extra) / period, abs=1e-12
+    )
+    assert np.all(rows[:, 2] == duty)
+
+
+def test_short_pulses_never_open_the_valve():
+    p = plant()
+    stream = RobotStream(p, p.space.initial, seed=0)
+    rows = run_forced(stream, 300, inlet_lev=0.1, exhaust_lev=0.0)  # 1.8 ms < 3 ms pull-in
+    assert rows[:, 13].mean() > 0 and rows[:, 8].max() == 0.0 and rows[:, 4].max() == 0.0
+
+
+def test_controller_is_one_way():
+    """Inlet duty = clip(K_c (K_in x - p_measured), 0, 1): zero while the input pressure is
+    below the actuator's, whatever the gains."""
+    p = plant(robot=CLAMPED)
+    stream = RobotStream(p, p.space.initial, seed=0)
+    run_forced(stream, 300, inlet_lev=1.0, exhaust_lev=0.0)  # levator pressurised
+    gauge = stream.step(0.0, 0.0, (0.0, 0.0, 0.0, 1.0)).pressure_kpa[0]
+    assert gauge > 300
+    k_in, k_c = 500.0, 0.01  # p.space.initial
+    below = stream.step(0.9 * gauge / k_in, 0.0)
+    assert below.duty[0] == 0.0
+    above = stream.step(1.5 * gauge / k_in, 0.0)
+    expected = min(max(k_c * (k_in * 1.5 * gauge / k_in - stream.state[21, 0]), 0.0), 1.0)
+    assert above.duty[0] == pytest.approx(expected, abs=0.05) and above.duty[0] > 0
