@@ -24,6 +24,7 @@ import numpy as np
 
 from myodrive.insect.data import default_data
 from myodrive.insect.plant import SimulatedRobot
+from myodrive.insect.robot import RobotParams
 from myodrive.insect.stream import RobotStream
 
 PAPER_EVALUATION_S = 48.0
@@ -34,10 +35,12 @@ def main() -> None:
     parser.add_argument("--batch", type=int, default=256)
     parser.add_argument("--repeats", type=int, default=30)
     parser.add_argument("--transform", default="standard")
+    parser.add_argument("--substeps", type=int, default=None, help="physics steps per tick")
     parser.add_argument("--json", type=Path)
     args = parser.parse_args()
     data = default_data()
-    plant = SimulatedRobot(data, kind=args.transform, seed=1)
+    robot = RobotParams() if args.substeps is None else RobotParams(substeps=args.substeps)
+    plant = SimulatedRobot(data, kind=args.transform, seed=1, robot=robot)
     start = plant.space.initial
     rng = np.random.default_rng(0)
     batch = np.clip(
@@ -57,6 +60,7 @@ def main() -> None:
     t = time.perf_counter()
     plant.evaluate(batch)
     batch_s = time.perf_counter() - t
+    RobotStream(plant, start, seed=1).step(0.0, 0.0)  # compile the streaming entry point
     stream = RobotStream(plant, start, seed=1)
     t = time.perf_counter()
     stream.run_evaluation()

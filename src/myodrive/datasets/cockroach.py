@@ -40,6 +40,9 @@ reproducible. The physiology behind each choice:
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from functools import partial
+
 import numpy as np
 from scipy import signal
 
@@ -58,14 +61,19 @@ def _action_potential(fs: float) -> np.ndarray:
     """Biphasic unit waveform (peak 1), about 1.6 ms long at ``fs`` [Hz]."""
     t = np.arange(round(0.0024 * fs)) / fs - 0.0008
     wave = np.exp(-0.5 * (t / 0.00022) ** 2) - 0.6 * np.exp(-0.5 * ((t - 0.0006) / 0.00030) ** 2)
-    return wave / wave.max()
+    return np.asarray(wave / wave.max())
 
 
 def _spike_train(
-    rng: np.random.Generator, start: float, stop: float, rate_hz, cv: float = 0.25
+    rng: np.random.Generator,
+    start: float,
+    stop: float,
+    rate_hz: Callable[[float], float],
+    cv: float = 0.25,
 ) -> list[float]:
     """Spike times [s] of a gamma renewal process whose rate follows ``rate_hz(phase)``."""
-    times, t = [], start
+    times: list[float] = []
+    t = start
     shape = 1.0 / cv**2
     while True:
         phase = (t - start) / (stop - start)
@@ -74,6 +82,11 @@ def _spike_train(
         if t >= stop:
             return times
         times.append(t)
+
+
+def _levator_rate(phase: float, scale: float) -> float:
+    """Levator unit rate [Hz] over the swing phase (0..1): 80-200 Hz, times ``scale``."""
+    return float(scale * (80 + 120 * np.sin(np.pi * phase)))
 
 
 def _add_spikes(
@@ -122,7 +135,7 @@ def cockroach_ctr() -> list[Recording]:
                 rng,
                 starts[k] + 0.01,
                 swing_end - 0.02,
-                lambda ph, s=scale: s * (80 + 120 * np.sin(np.pi * ph)),
+                partial(_levator_rate, scale=scale),
             )
             _add_spikes(levator, times, amplitude, wave, rng, EMG_RATE_HZ)
             spikes["levator"] += times
@@ -181,4 +194,4 @@ def _joint_angle(spikes: dict[str, list[float]], n: int) -> np.ndarray:
     unit = np.clip((theta - low) / (high - low), 0.0, 1.0)
     smooth = 0.5 - 0.5 * np.cos(np.pi * unit)  # soft approach to the joint's limits
     lo, hi = ANGLE_RANGE_DEG
-    return lo + (hi - lo) * smooth
+    return np.asarray(lo + (hi - lo) * smooth)

@@ -86,9 +86,9 @@ class InsectData:
     def reference(self, which: str) -> FloatArray:
         """The reference angle [deg]: ``"full"`` or ``"quarter"``."""
         if which == "full":
-            return self.angle.data[0]
+            return np.asarray(self.angle.data[0])
         if which == "quarter":
-            return self.quarter.data[0]
+            return np.asarray(self.quarter.data[0])
         raise ParameterError(f"reference must be 'full' or 'quarter', got {which!r}")
 
 

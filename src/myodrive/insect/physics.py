@@ -92,6 +92,18 @@ def gaussian_pair(seed: np.uint64, tick: int, channel: int) -> tuple[float, floa
     return radius * math.cos(angle), radius * math.sin(angle)
 
 
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def bell(seed: np.uint64, tick: int, channel: int) -> float:
+    """Cheap zero-mean, unit-variance sensor noise for (seed, tick, channel): the sum of the
+    four 16-bit uniforms in one SplitMix64 hash (Irwin-Hall, bell-shaped, bounded at +-3.46),
+    scaled to unit variance. Counter-based like :func:`gaussian_pair`."""
+    z = _splitmix(seed ^ _splitmix(np.uint64(tick) * np.uint64(16) + np.uint64(8 + channel)))
+    mask = np.uint64(0xFFFF)
+    total = float(z & mask) + float((z >> np.uint64(16)) & mask)
+    total += float((z >> np.uint64(32)) & mask) + float(z >> np.uint64(48))
+    return (total / 65536.0 - 2.0) * 1.7320508075688772
+
+
 @numba.njit(cache=True, error_model="numpy")
 def gaussian(seed: np.uint64, tick: int, channel: int) -> float:
     """One standard normal number for (seed, tick, channel) (see :func:`gaussian_pair`)."""

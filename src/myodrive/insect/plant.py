@@ -12,11 +12,14 @@ from dataclasses import dataclass, field
 from typing import Protocol
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from myodrive.errors import ParameterError
 from myodrive.insect.data import TICKS_PER_SAMPLE, InsectData
-from myodrive.insect.kernel import (
+from myodrive.insect.kernel import run_lanes, simulate_batch
+from myodrive.insect.layout import (
     FIELD_NAMES,
+    LANES,
     N_SETTINGS,
     S_FS_TICK,
     S_HOLD_TICKS,
@@ -24,8 +27,6 @@ from myodrive.insect.kernel import (
     S_RELEASE,
     S_THR_DEP,
     S_THR_LEV,
-    run_lanes,
-    simulate_batch,
 )
 from myodrive.insect.robot import RobotParams
 from myodrive.insect.transform import KIND_CODE, ParameterSpace, TransformKind
@@ -91,7 +92,7 @@ class Plant(Protocol):
     space: ParameterSpace
 
     def evaluate(
-        self, vectors: FloatArray, *, trajectories: bool = False, seeds: FloatArray | None = None
+        self, vectors: FloatArray, *, trajectories: bool = False, seeds: ArrayLike | None = None
     ) -> Evaluation:
         """Run the value function for each row of ``vectors`` (B, d)."""
         ...
@@ -156,14 +157,14 @@ class SimulatedRobot:
     @property
     def n_ticks(self) -> int:
         """Control ticks per evaluation (diagnostic + 2 playings)."""
-        return self.diag_in.shape[1] + N_PLAYS * self.emg.shape[1]
+        return int(self.diag_in.shape[1] + N_PLAYS * self.emg.shape[1])
 
     def draw_seeds(self, count: int) -> np.ndarray:
         """Noise seeds for the next ``count`` evaluations (advances the plant's generator)."""
         return self._rng.integers(0, 2**63, size=count, dtype=np.uint64)
 
     def evaluate(
-        self, vectors: FloatArray, *, trajectories: bool = False, seeds: FloatArray | None = None
+        self, vectors: FloatArray, *, trajectories: bool = False, seeds: ArrayLike | None = None
     ) -> Evaluation:
         """Errors of a batch (B, d); trajectories (B, ticks) per field on request."""
         batch = self.space.check(vectors)
@@ -177,20 +178,25 @@ class SimulatedRobot:
         kind = KIND_CODE[self.space.kind]
         traces: dict[str, FloatArray] = {}
         if trajectories:
-            errors, stacked = run_lanes(
-                blocks,
-                kind,
-                self.settings,
-                self._packed,
-                self.emg,
-                self.diag_in,
-                self.diag_ex,
-                self.reference,
-                N_PLAYS,
-                seed_array,
-                self.noise,
-                True,
-            )
+            parts = [
+                run_lanes(
+                    blocks[i : i + LANES],
+                    kind,
+                    self.settings,
+                    self._packed,
+                    self.emg,
+                    self.diag_in,
+                    self.diag_ex,
+                    self.reference,
+                    N_PLAYS,
+                    seed_array[i : i + LANES],
+                    self.noise,
+                    True,
+                )
+                for i in range(0, batch.shape[0], LANES)
+            ]
+            errors = np.concatenate([part[0] for part in parts])
+            stacked = np.concatenate([part[1] for part in parts])
             traces = {name: stacked[:, :, i] for i, name in enumerate(FIELD_NAMES)}
         else:
             errors = simulate_batch(

@@ -60,22 +60,15 @@ class RobotParams(BaseModel):
         ),
     )
     # --- valves (ISO 6358 flow) ----------------------------------------------------------
-    inlet_conductance: float = Field(
-        4.0e-9,
-        gt=0,
-        description=(
-            "Sonic conductance C of the inlet valve [m^3/(s Pa)], 0.4 dm^3/(s bar): a fast "
-            "3/2 solenoid valve of about 100 l/min standard nominal flow (assumed; the class of "
-            "valve that switches fast enough for PWM)."
-        ),
-    )
-    exhaust_conductance: float = Field(
-        4.0e-9,
-        gt=0,
-        description=(
-            "Sonic conductance of the exhaust valve [m^3/(s Pa)], same valve type (assumed)."
-        ),
-    )
+    inlet_conductance: float = Field(2.0e-9, gt=0, description=(
+        "Effective sonic conductance C of inlet valve and hose [m^3/(s Pa)], "
+        "0.2 dm^3/(s bar), about 50 l/min standard flow: a fast 3/2 solenoid valve "
+        "(~100 l/min alone) throttled by its hose and fittings (assumed). Flow-limited on "
+        "purpose: the seed (§IV) names the valves' and hoses' flow as what kept the robot "
+        "from the animal's full range."))
+    exhaust_conductance: float = Field(2.0e-9, gt=0, description=(
+        "Effective sonic conductance of exhaust valve and silencer [m^3/(s Pa)] (assumed, "
+        "same as the inlet)."))
     critical_ratio: float = Field(
         0.3,
         gt=0,

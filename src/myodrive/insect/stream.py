@@ -12,17 +12,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from myodrive.errors import NonFiniteDataError
-from myodrive.insect.kernel import (
-    F_ANGLE,
-    F_ANGLE_MEAS,
-    F_DUTY,
-    F_P,
-    FIELD_NAMES,
-    N_FIELDS,
-    new_lanes,
-    tick,
-)
+from myodrive.insect.kernel import tick
+from myodrive.insect.lane import new_lanes
+from myodrive.insect.layout import F_ANGLE, F_ANGLE_MEAS, F_DUTY, F_P, FIELD_NAMES, N_FIELDS
 from myodrive.insect.plant import SimulatedRobot
+from myodrive.insect.step import constants
 from myodrive.recording import FloatArray
 
 
@@ -55,6 +49,8 @@ class RobotStream:
         self.blocks = plant.space.kernel_block(vector)
         self.seeds = np.array([seed], dtype=np.uint64)
         self.state, self.work = new_lanes(plant._packed, self.seeds, plant.noise)
+        n_sub = plant.robot.substeps
+        self._constants = constants(plant._packed, 1.0 / (plant.settings[0] * n_sub))
         self.k = 0
         self._out = np.zeros((1, N_FIELDS))
         self._measured = np.zeros(1)
@@ -77,6 +73,7 @@ class RobotStream:
         tick(
             self.state,
             self.work,
+            self._constants,
             self.blocks,
             _kind(self.plant),
             self.plant.settings,

@@ -139,7 +139,8 @@ class ParameterSpace:
         extra = [n for n in values if n not in self.names]
         if missing or extra:
             raise ParameterError(f"parameters missing {missing}, unknown {extra}")
-        return self.check([float(values[n]) for n in self.names])[0]
+        row: FloatArray = self.check([float(values[n]) for n in self.names])[0]
+        return row
 
     def as_dict(self, vector: FloatArray) -> dict[str, float]:
         """Name -> value of one vector."""

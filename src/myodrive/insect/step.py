@@ -1,0 +1,217 @@
+"""One physics step of every lane, compiled and branch-free so it vectorises: PWM and
+valves with delays, ISO 6358 flows, BPA pressure (capacitance with rectified inflow) and
+Tondu-Lopez force, joint mechanics with rigid stops. The laws are the same as the scalar
+reference functions in :mod:`myodrive.insect.physics`, which the tests check."""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+from myodrive.insect.layout import (
+    LANES,
+    R_A,
+    R_AREA,
+    R_ARM,
+    R_B,
+    R_BT,
+    R_C,
+    R_COS2,
+    R_EMIN,
+    R_FRIC,
+    R_FSMOOTH,
+    R_I,
+    R_K,
+    R_L0,
+    R_N,
+    R_PATM,
+    R_PSUP,
+    R_QEX,
+    R_QIN,
+    R_RIPPLE,
+    R_RT,
+    R_THMAX,
+    R_THMIN,
+    R_V0,
+    R_VDEAD,
+    W_COMMANDED,
+    W_DUTY,
+    W_EXHAUST,
+    W_LIMIT,
+    W_OPEN_EX,
+    W_OPEN_IN,
+    W_PULSE,
+    W_SUPPLY,
+    X_EXC,
+    X_EXV,
+    X_INC,
+    X_INV,
+    X_OM,
+    X_ONSET,
+    X_P,
+    X_TH,
+)
+
+
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def _valve(is_open, count, command, on_steps, off_steps):
+    """On/off valve with pull-in and drop-out delays [substeps], branch-free.
+
+    The valve takes the commanded state (0/1) once the command has differed from its state
+    for ``on_steps`` (opening) or ``off_steps`` (closing) consecutive substeps.
+    Returns (open 0/1, count), computed without branches."""
+    count = (count + 1.0) * abs(command - is_open)
+    switch = (count >= on_steps * command + off_steps * (1.0 - command)) * 1.0
+    return is_open + switch * (command - is_open), count * (1.0 - switch)
+
+
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def _flow(p_up, p_down, q, b, inv_span):
+    """ISO 6358 mass flow [kg/s] from p_up to p_down (negative if reversed), branch-free;
+    ``inv_span`` = 1 / (1 - b). Same law as :func:`myodrive.insect.physics.orifice_mass_flow`."""
+    high = max(p_up, p_down)
+    low = min(p_up, p_down)
+    x = max((low / high - b) * inv_span, 0.0)
+    flow = q * high * math.sqrt(max(1.0 - x * x, 0.0))
+    return flow * (2.0 * (p_up >= p_down) - 1.0)
+
+
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def _pressure(p, v_in, v_ex, eps, eps_rate, supply, c):
+    """One BPA over one step: capacitance with rectified inflow,
+    dp/dt = n (R T mdot - p dV/dt) / V, V from the braid geometry (:func:`bpa_volume`) plus
+    the dead volume; ``c`` the hoisted constants. Returns p [Pa abs]."""
+    s = 1.0 - eps
+    volume = c[0] * s * (1.0 - s * s * c[1]) + c[2]
+    dvolume = c[0] * (3.0 * s * s * c[1] - 1.0) * eps_rate
+    flow = v_in * _flow(supply, p, c[3], c[5], c[6]) - v_ex * _flow(p, c[8], c[4], c[5], c[6])
+    p_new = p + c[7] * (c[9] * flow - p * dvolume) / volume
+    # an open inlet cannot fill past its source, nor an open exhaust empty below atmosphere
+    filling = (v_in > 0.5) * (p <= supply) * 1.0
+    p_new += filling * (min(p_new, supply) - p_new)
+    venting = (v_ex > 0.5) * (p >= c[8]) * 1.0
+    p_new += venting * (max(p_new, c[8]) - p_new)
+    # relief valve at the supply's maximum, anti-vacuum check valve at atmosphere
+    return min(max(p_new, c[8]), c[10])
+
+
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def _force(p, eps, c):
+    """Tondu-Lopez force [N] of a BPA at absolute pressure p (:func:`bpa_force`)."""
+    shortening = 1.0 - c[13] * eps
+    force = c[11] * (p - c[8]) * (c[12] * shortening * shortening - c[14])
+    return max(force, 0.0) * (shortening > 0.0)
+
+
+@numba.njit(cache=True, error_model="numpy")
+def constants(robot, dt):
+    """The constants the physics step reads, gathered once per run."""
+    c = np.zeros(24)
+    c[0] = robot[R_V0] * robot[R_BT]
+    c[1] = robot[R_COS2]
+    c[2] = robot[R_VDEAD]
+    c[3] = robot[R_QIN]
+    c[4] = robot[R_QEX]
+    c[5] = robot[R_B]
+    c[6] = 1.0 / (1.0 - robot[R_B])
+    c[7] = dt * robot[R_N]
+    c[8] = robot[R_PATM]
+    c[9] = robot[R_RT]
+    c[10] = robot[R_PSUP] + robot[R_RIPPLE]
+    c[11] = robot[R_AREA]
+    c[12] = robot[R_A]
+    c[13] = robot[R_K]
+    c[14] = robot[R_BT]
+    c[15] = robot[R_ARM]
+    c[16] = 1.0 / robot[R_L0]
+    c[17] = robot[R_EMIN]
+    c[18] = robot[R_THMIN]
+    c[19] = robot[R_THMAX]
+    c[20] = robot[R_C]
+    c[21] = robot[R_FRIC]
+    c[22] = robot[R_FSMOOTH]
+    c[23] = dt / robot[R_I]
+    return c
+
+
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def _substep(S, W, c, lanes, fs, fphase, period, dt, on_steps, off_steps):
+    """One physics step of the first ``lanes`` lanes: PWM and valves, both BPAs, joint
+    mechanics. Rows are LANES apart, so the lanes' loop vectorises (SIMD)."""
+    local = (
+        c[0],
+        c[1],
+        c[2],
+        c[3],
+        c[4],
+        c[5],
+        c[6],
+        c[7],
+        c[8],
+        c[9],
+        c[10],
+        c[11],
+        c[12],
+        c[13],
+        c[14],
+    )
+    arm, inv_length, emin, thmin, thmax = c[15], c[16], c[17], c[18], c[19]
+    damping, friction, smoothing, step = c[20], c[21], c[22], c[23]
+    L = LANES
+    for lane in range(lanes):
+        theta = S[X_TH * L + lane]
+        omega = S[X_OM * L + lane]
+        rate = arm * omega * inv_length
+        # commands: PWM from the period start (inlet) and toward its end (exhaust), or pulse
+        pulse = ((fs - S[X_ONSET * L + lane]) * dt < W[W_LIMIT * L + lane]) * 1.0
+        pwm = (fphase < W[W_DUTY * L + lane] * period) * 1.0
+        by_pulse = (W[W_PULSE * L + lane] > 0.5) * 1.0
+        cmd_lev = pwm + by_pulse * (pulse - pwm)
+        ex_lev = (fphase >= period - W[W_EXHAUST * L + lane] * period) * 1.0
+        pulse = ((fs - S[(X_ONSET + 1) * L + lane]) * dt < W[(W_LIMIT + 1) * L + lane]) * 1.0
+        pwm = (fphase < W[(W_DUTY + 1) * L + lane] * period) * 1.0
+        by_pulse = (W[(W_PULSE + 1) * L + lane] > 0.5) * 1.0
+        cmd_dep = pwm + by_pulse * (pulse - pwm)
+        ex_dep = (fphase >= period - W[(W_EXHAUST + 1) * L + lane] * period) * 1.0
+        W[W_COMMANDED * L + lane] += cmd_lev
+        W[(W_COMMANDED + 1) * L + lane] += cmd_dep
+        # valves (state, delay counter)
+        vin_lev, S[X_INC * L + lane] = _valve(
+            S[X_INV * L + lane], S[X_INC * L + lane], cmd_lev, on_steps, off_steps
+        )
+        S[X_INV * L + lane] = vin_lev
+        vex_lev, S[X_EXC * L + lane] = _valve(
+            S[X_EXV * L + lane], S[X_EXC * L + lane], ex_lev, on_steps, off_steps
+        )
+        S[X_EXV * L + lane] = vex_lev
+        vin_dep, S[(X_INC + 1) * L + lane] = _valve(
+            S[(X_INV + 1) * L + lane], S[(X_INC + 1) * L + lane], cmd_dep, on_steps, off_steps
+        )
+        S[(X_INV + 1) * L + lane] = vin_dep
+        vex_dep, S[(X_EXC + 1) * L + lane] = _valve(
+            S[(X_EXV + 1) * L + lane], S[(X_EXC + 1) * L + lane], ex_dep, on_steps, off_steps
+        )
+        S[(X_EXV + 1) * L + lane] = vex_dep
+        W[W_OPEN_IN * L + lane] += vin_lev
+        W[W_OPEN_EX * L + lane] += vex_lev
+        W[(W_OPEN_IN + 1) * L + lane] += vin_dep
+        W[(W_OPEN_EX + 1) * L + lane] += vex_dep
+        # BPAs: the levator is longest at the upper stop, the depressor at the lower
+        supply = W[W_SUPPLY * L + lane]
+        eps_lev = emin + arm * (thmax - theta) * inv_length
+        eps_dep = emin + arm * (theta - thmin) * inv_length
+        p_lev = _pressure(S[X_P * L + lane], vin_lev, vex_lev, eps_lev, -rate, supply, local)
+        p_dep = _pressure(S[(X_P + 1) * L + lane], vin_dep, vex_dep, eps_dep, rate, supply, local)
+        S[X_P * L + lane] = p_lev
+        S[(X_P + 1) * L + lane] = p_dep
+        # joint: I dw/dt = r (F_dep - F_lev) - c w - smoothed Coulomb friction; rigid stops
+        torque = arm * (_force(p_dep, eps_dep, local) - _force(p_lev, eps_lev, local))
+        torque -= damping * omega + friction * omega / (abs(omega) + smoothing)
+        omega += step * torque
+        theta += dt * omega
+        omega += (theta <= thmin) * (max(omega, 0.0) - omega)
+        omega += (theta >= thmax) * (min(omega, 0.0) - omega)
+        S[X_TH * L + lane] = min(max(theta, thmin), thmax)
+        S[X_OM * L + lane] = omega
