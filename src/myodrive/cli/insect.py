@@ -51,18 +51,20 @@ def demo(
     ),
     reference: ReferenceOpt = "quarter",
     transform: KindOpt = "standard",
-    budget: Annotated[int, typer.Option(help="Evaluations of the placeholder search.")] = 480,
+    budget: Annotated[
+        int, typer.Option(help="Evaluations of the search (default optimiser).")
+    ] = 480,
     seed: Annotated[int, typer.Option(help="Seed of the noise and the search.")] = 0,
     as_json: Annotated[bool, typer.Option("--json", help="Print the summary as JSON.")] = False,
 ) -> None:
-    """The insect paper on the built-in cockroach data: a short placeholder search, figures
-    like the paper's Fig. 4, 5/6 and 7, and summary.json."""
+    """The insect paper on the built-in cockroach data: a search with the default optimiser
+    (CMA-ES), figures like the paper's Fig. 4, 5/6 and 7, and summary.json."""
     from myodrive.insect.experiment import run_demo
 
     if budget < 1:
         raise ParameterError(f"--budget must be >= 1, got {budget}")
     with Progress(
-        TextColumn("placeholder search"),
+        TextColumn("search"),
         BarColumn(),
         MofNCompleteColumn(),
         TimeElapsedColumn(),

@@ -1,4 +1,4 @@
-"""``myodrive`` commands: info, convert, preprocess, plot, demo, simulate.
+"""``myodrive`` commands: info, convert, preprocess, plot, demo, simulate, fit, report.
 
 A user error (missing or unreadable file, malformed content, unknown format, bad
 option) prints one line naming the file and the problem and exits with code 2;
@@ -141,10 +141,13 @@ def plot(
     console.print(f"wrote {out}")
 
 
+from myodrive.cli.fitting import fit, report  # noqa: E402
 from myodrive.cli.insect import demo, simulate  # noqa: E402
 
 app.command()(demo)
 app.command()(simulate)
+app.command()(fit)
+app.command()(report)
 
 
 def _fail(message: str) -> None:

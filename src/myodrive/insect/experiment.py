@@ -1,9 +1,10 @@
 """The main job: build the default data, evaluate the hand-chosen start point, run a short
 bounded search, and write the paper's figures and a summary.
 
-The search here is :func:`placeholder_search`, a bounded random search around the start
-point — a placeholder for the paper's extended SMD and the other optimisers, which belong
-to the fitting module. It evaluates its candidates in batches through the batch kernel.
+The search is the default optimiser of :mod:`myodrive.fitting` (CMA-ES, which needed a
+fifth of extended SMD's evaluations to reach its error on this plant; BENCHMARKS.md),
+evaluated in batches through the batch kernel. ``myodrive fit`` runs the paper's full
+protocol with any optimiser.
 """
 
 from __future__ import annotations
@@ -25,6 +26,7 @@ from myodrive.insect.transform import TransformKind
 from myodrive.recording import FloatArray
 
 DATASET = "cockroach-ctr"
+DEFAULT_OPTIMIZER = "cma"
 
 
 @dataclass
@@ -40,47 +42,42 @@ class SearchResult:
         return int(np.argmin(self.errors))
 
 
-def placeholder_search(
+def run_search(
     plant: SimulatedRobot,
     start: FloatArray,
     budget: int = 480,
-    batch: int = 48,
     seed: int = 0,
+    optimizer: str = DEFAULT_OPTIMIZER,
     progress: Callable[[int, int], None] | None = None,
 ) -> SearchResult:
-    """Bounded random search (a placeholder for the real optimisers).
+    """Evaluate ``start``, then let ``optimizer`` (:mod:`myodrive.fitting`) spend the rest
+    of ``budget``; every evaluation is kept in order."""
+    from myodrive.fitting.base import Bounds
+    from myodrive.fitting.methods import make_optimizer
 
-    Each batch samples ``batch`` points around the best point so far: every parameter is
-    multiplied by exp(N(0, s^2)) (leak rates are perturbed additively), ``s`` shrinking
-    from 0.5 to 0.1 over the budget, and clipped to the bounds. ``start`` is evaluated first.
-    """
-    if budget < 1 or batch < 1:
-        raise ParameterError("budget and batch must be >= 1")
-    rng = np.random.default_rng(seed)
+    if budget < 1:
+        raise ParameterError("budget must be >= 1")
     space = plant.space
+    method = make_optimizer(optimizer, Bounds(space.lower, space.upper), start, budget, seed)
     result = SearchResult()
-    first = plant.evaluate(start)
-    result.vectors.append(np.asarray(start, dtype=float))
-    result.errors.append(float(first.errors[0]))
-    multiplicative = np.array([p.unit != "1" for p in space.parameters])
-    while len(result.errors) < budget:
-        n = min(batch, budget - len(result.errors))
-        fraction = len(result.errors) / budget
-        scale = 0.5 - 0.4 * fraction
-        best = result.vectors[result.best_index]
-        steps = rng.normal(0.0, scale, size=(n, space.dimension))
-        candidates = np.where(multiplicative, best * np.exp(steps), best + 0.4 * steps)
-        candidates = np.clip(candidates, space.lower, space.upper)
-        evaluation = plant.evaluate(candidates)
-        result.vectors.extend(candidates)
-        result.errors.extend(float(e) for e in evaluation.errors)
+    while not method.done:
+        points = method.ask()
+        errors = plant.evaluate(points).errors
+        method.tell(points, errors)
+        result.vectors.extend(points)
+        result.errors.extend(float(e) for e in errors)
         if progress is not None:
             progress(len(result.errors), budget)
     return result
 
 
 def summarise(
-    plant: SimulatedRobot, result: SearchResult, seed: int, seconds: float, full_share: float
+    plant: SimulatedRobot,
+    result: SearchResult,
+    seed: int,
+    seconds: float,
+    full_share: float,
+    optimizer: str = DEFAULT_OPTIMIZER,
 ) -> dict[str, Any]:
     """The ``summary.json`` content."""
     best = result.vectors[result.best_index]
@@ -90,7 +87,7 @@ def summarise(
         "dataset": DATASET,
         "reference": plant.reference_name,
         "transform": plant.space.kind,
-        "optimizer": "placeholder random search",
+        "optimizer": optimizer,
         "evaluations": len(result.errors),
         "error_initial": result.errors[0],
         "error_best": error_best,
@@ -138,7 +135,7 @@ def write_figures(
         figures.figure_search(
             result.errors,
             out / "search.png",
-            title=f"placeholder search, {plant.reference_name} reference",
+            title=f"{DEFAULT_OPTIMIZER} search, {plant.reference_name} reference",
         )
     return figures.full_duty_share(data, evaluation, index=last)
 
@@ -157,9 +154,7 @@ def run_demo(
     out.mkdir(parents=True, exist_ok=True)
     data = default_data()
     plant = SimulatedRobot(data, reference=reference, kind=kind, noise=noise, seed=seed)
-    result = placeholder_search(
-        plant, plant.space.initial, budget=budget, seed=seed, progress=progress
-    )
+    result = run_search(plant, plant.space.initial, budget=budget, seed=seed, progress=progress)
     share = write_figures(
         data,
         plant,
@@ -185,7 +180,8 @@ def run_simulate(
     result.vectors.append(plant.space.check(vector)[0])
     result.errors.append(float(evaluation.errors[0]))
     share = write_figures(data, plant, {"given": result.vectors[0]}, out)
-    summary = summarise(plant, result, seed, time.perf_counter() - started, share)
-    summary["optimizer"] = "none (one evaluation)"
+    summary = summarise(
+        plant, result, seed, time.perf_counter() - started, share, "none (one evaluation)"
+    )
     (out / "summary.json").write_text(json.dumps(summary, indent=2))
     return summary

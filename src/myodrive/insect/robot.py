@@ -60,15 +60,25 @@ class RobotParams(BaseModel):
         ),
     )
     # --- valves (ISO 6358 flow) ----------------------------------------------------------
-    inlet_conductance: float = Field(2.0e-9, gt=0, description=(
-        "Effective sonic conductance C of inlet valve and hose [m^3/(s Pa)], "
-        "0.2 dm^3/(s bar), about 50 l/min standard flow: a fast 3/2 solenoid valve "
-        "(~100 l/min alone) throttled by its hose and fittings (assumed). Flow-limited on "
-        "purpose: the seed (§IV) names the valves' and hoses' flow as what kept the robot "
-        "from the animal's full range."))
-    exhaust_conductance: float = Field(2.0e-9, gt=0, description=(
-        "Effective sonic conductance of exhaust valve and silencer [m^3/(s Pa)] (assumed, "
-        "same as the inlet)."))
+    inlet_conductance: float = Field(
+        2.0e-9,
+        gt=0,
+        description=(
+            "Effective sonic conductance C of inlet valve and hose [m^3/(s Pa)], "
+            "0.2 dm^3/(s bar), about 50 l/min standard flow: a fast 3/2 solenoid valve "
+            "(~100 l/min alone) throttled by its hose and fittings (assumed). Flow-limited on "
+            "purpose: the seed (§IV) names the valves' and hoses' flow as what kept the robot "
+            "from the animal's full range."
+        ),
+    )
+    exhaust_conductance: float = Field(
+        2.0e-9,
+        gt=0,
+        description=(
+            "Effective sonic conductance of exhaust valve and silencer [m^3/(s Pa)] (assumed, "
+            "same as the inlet)."
+        ),
+    )
     critical_ratio: float = Field(
         0.3,
         gt=0,

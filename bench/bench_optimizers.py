@@ -1,0 +1,96 @@
+"""Optimisers on the simulated robot with its hardware-like noise (quarter-range reference,
+standard transform), over several seeds.
+
+For each seed, extended SMD runs with the paper's budget (15 iterations = 210 evaluations
+after the 10 warm-up ones); its best error is the target. Every optimiser then runs with
+the same budget from the same start, and we report the evaluations it needed to reach the
+target (the error of the best point found so far, as measured), its final best error and
+its wall time. Errors are as measured (noisy), like on the robot.
+
+Run: ``python bench/bench_optimizers.py [--seeds 10] [--budget 210] [--json out.json]``
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from datetime import date
+from pathlib import Path
+
+import numpy as np
+
+from myodrive.fitting.base import Bounds
+from myodrive.fitting.methods import OPTIMIZERS, make_optimizer
+from myodrive.fitting.protocol import evaluation_seed
+from myodrive.insect.data import default_data
+from myodrive.insect.plant import SimulatedRobot
+
+
+def run(name: str, plant: SimulatedRobot, seed: int, budget: int) -> tuple[list[float], float]:
+    space = plant.space
+    optimizer = make_optimizer(name, Bounds(space.lower, space.upper), space.initial, budget, seed)
+    history: list[float] = []
+    started = time.perf_counter()
+    while not optimizer.done:
+        if name == "smd" and getattr(optimizer, "iterations", 0) >= 15:
+            break
+        points = optimizer.ask()
+        seeds = [evaluation_seed(seed, 100 + len(history) + i) for i in range(len(points))]
+        errors = plant.evaluate(points, seeds=np.array(seeds, dtype=np.uint64)).errors
+        optimizer.tell(points, errors)
+        history.extend(errors)
+    return history, time.perf_counter() - started
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seeds", type=int, default=10)
+    parser.add_argument("--budget", type=int, default=210)
+    parser.add_argument("--reference", default="quarter")
+    parser.add_argument("--json", type=Path)
+    args = parser.parse_args()
+    data = default_data()
+    results: dict[str, dict[str, list[float]]] = {
+        n: {"to_target": [], "best": [], "time": []} for n in OPTIMIZERS
+    }
+    for seed in range(args.seeds):
+        plant = SimulatedRobot(data, reference=args.reference, seed=seed)
+        smd_history, smd_time = run("smd", plant, seed, args.budget)
+        target = min(smd_history)
+        for name in OPTIMIZERS:
+            history, wall = (
+                (smd_history, smd_time) if name == "smd" else run(name, plant, seed, args.budget)
+            )
+            best_so_far = np.minimum.accumulate(history)
+            reached = np.flatnonzero(best_so_far <= target)
+            results[name]["to_target"].append(
+                float(reached[0] + 1) if reached.size else float("inf")
+            )
+            results[name]["best"].append(float(best_so_far[-1]))
+            results[name]["time"].append(wall)
+        print(f"seed {seed}: target {target:.4g} deg^2", flush=True)
+    n = data.angle.n_samples
+    table = {}
+    for name, r in results.items():
+        finite = [v for v in r["to_target"] if np.isfinite(v)]
+        table[name] = {
+            "reached_target": f"{len(finite)}/{args.seeds}",
+            "median_evaluations_to_target": float(np.median(r["to_target"])),
+            "median_best_rms_deg": float(np.median(np.sqrt(np.array(r["best"]) / n))),
+            "median_wall_s": float(np.median(r["time"])),
+        }
+    result = {
+        "date": date.today().isoformat(),
+        "budget": args.budget,
+        "seeds": args.seeds,
+        "reference": args.reference,
+        "optimizers": table,
+    }
+    print(json.dumps(result, indent=2))
+    if args.json:
+        args.json.write_text(json.dumps(result, indent=2))
+
+
+if __name__ == "__main__":
+    main()

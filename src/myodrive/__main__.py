@@ -1,0 +1,5 @@
+"""``python -m myodrive``: the command line."""
+
+from myodrive.cli.main import run
+
+run()

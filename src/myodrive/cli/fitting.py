@@ -1,0 +1,98 @@
+"""``myodrive fit`` and ``myodrive report``: the paper's protocol with any optimiser."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.console import Console
+from rich.progress import (
+    BarColumn,
+    MofNCompleteColumn,
+    Progress,
+    TextColumn,
+    TimeElapsedColumn,
+    TimeRemainingColumn,
+)
+
+from myodrive.errors import ParameterError
+
+console = Console(stderr=True)
+TRANSFORMS = {
+    "standard": "standard",
+    "pulse": "pulse",
+    "dynamic": "dynamic",
+    "dynamic-exhaust": "dynamic",
+}
+
+
+def fit(
+    out: Annotated[Path, typer.Option("--out", help="Run folder (log, trajectories, figures).")],
+    data: Annotated[
+        str, typer.Option("--data", help="Data set (cockroach-ctr).")
+    ] = "cockroach-ctr",
+    reference: Annotated[str, typer.Option(help="full or quarter.")] = "quarter",
+    transform: Annotated[
+        str, typer.Option(help="standard, pulse or dynamic-exhaust.")
+    ] = "standard",
+    optimizer: Annotated[str, typer.Option(help="smd, cma, nelder-mead, powell, random.")] = "smd",
+    budget: Annotated[
+        int, typer.Option(help="Evaluations for the optimiser (after warm-up).")
+    ] = 220,
+    seed: Annotated[int, typer.Option(help="Seed of the noise and the optimiser.")] = 0,
+    iterations: Annotated[int, typer.Option(help="SMD: most iterations (the paper: 15).")] = 15,
+    resume: Annotated[bool, typer.Option("--resume", help="Continue the run in --out.")] = False,
+    as_json: Annotated[bool, typer.Option("--json", help="Print the summary as JSON.")] = False,
+) -> None:
+    """The paper's protocol: diagnostic, 10 warm-up evaluations, the optimiser, diagnostic
+    again; every evaluation logged durably so --resume continues after a crash."""
+    from myodrive.fitting.protocol import WARMUP, FitSettings, run_fit
+    from myodrive.fitting.report import write_report
+
+    if transform not in TRANSFORMS:
+        raise ParameterError(f"--transform must be one of {sorted(TRANSFORMS)}, got {transform!r}")
+    settings = FitSettings(
+        reference=reference,
+        transform=TRANSFORMS[transform],
+        optimizer=optimizer,
+        budget=budget,
+        seed=seed,
+        data=data,
+        iterations=iterations,
+    )
+    settings.check()
+    total = WARMUP + 2 + budget
+    columns = (
+        TextColumn("{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TextColumn("best {task.fields[best]}"),
+        TimeElapsedColumn(),
+        TimeRemainingColumn(),
+    )
+    with Progress(*columns, console=console, disable=as_json) as bar:
+        task = bar.add_task(f"{optimizer} fit", total=total, best="-")
+
+        def report(done: int, best: float) -> None:
+            bar.update(task, completed=min(done, total), best=f"{best:.4g} deg^2")
+
+        summary = run_fit(out, settings, resume=resume, progress=report)
+    write_report(out)
+    if as_json:
+        print(json.dumps(summary))
+        return
+    console.print(
+        f"{summary['optimizer']}: rms {summary['rms_deg_initial']:.2f} -> "
+        f"{summary['rms_deg_best']:.2f} deg in {summary['evaluations']} evaluations "
+        f"({summary['evaluations_this_run']} this run); files and figures in {out}"
+    )
+
+
+def report(run: Annotated[Path, typer.Argument(help="A folder written by myodrive fit.")]) -> None:
+    """Rebuild a run's figures from its saved files alone."""
+    from myodrive.fitting.report import write_report
+
+    for path in write_report(run):
+        console.print(f"wrote {path}")

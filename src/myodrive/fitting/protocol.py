@@ -1,0 +1,235 @@
+"""The insect paper's optimisation run protocol (§II.E), durable and resumable.
+
+1. a diagnostic run at the start point, recorded (trajectories);
+2. 10 warm-up evaluations at the start point (no gradient);
+3. the optimiser, until its budget (or, for SMD, ``iterations``) is used;
+4. the diagnostic again, at the best point;
+5. the data files: ``evaluations.csv`` (every evaluation, appended as it finishes),
+   ``trajectories.h5`` (data, reference, first and best trajectories), ``summary.json``.
+
+Evaluation i uses noise seed ``SeedSequence([seed, i])``, so a rerun that replays the log
+(``resume``) asks the same points, re-evaluates nothing it already has, and ends with the
+same result as an uninterrupted run.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from collections.abc import Callable
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+import h5py
+import numpy as np
+
+from myodrive.errors import FileFormatError, ParameterError
+from myodrive.fitting.base import Bounds
+from myodrive.fitting.methods import OPTIMIZERS, make_optimizer
+from myodrive.fitting.runlog import EvaluationLog, LoggedEvaluation
+from myodrive.insect.data import InsectData, default_data
+from myodrive.insect.figures import full_duty_share
+from myodrive.insect.plant import SimulatedRobot
+from myodrive.recording import FloatArray
+
+WARMUP = 10
+PAPER_ITERATIONS = 15
+
+
+@dataclass(frozen=True)
+class FitSettings:
+    """Everything that defines a run (saved as ``settings.json`` and checked on resume)."""
+
+    reference: str = "quarter"
+    transform: str = "standard"
+    optimizer: str = "smd"
+    budget: int = 220
+    seed: int = 0
+    noise: bool = True
+    data: str = "cockroach-ctr"
+    iterations: int = PAPER_ITERATIONS
+
+    def check(self) -> None:
+        """Refuse settings out of range, with the option named."""
+        if self.reference not in ("full", "quarter"):
+            raise ParameterError(f"reference must be full or quarter, got {self.reference!r}")
+        if self.optimizer not in OPTIMIZERS:
+            raise ParameterError(
+                f"unknown optimizer {self.optimizer!r}; known: {sorted(OPTIMIZERS)}"
+            )
+        if self.budget < 1 or self.iterations < 1:
+            raise ParameterError("budget and iterations must be >= 1")
+        if self.data != "cockroach-ctr":
+            raise ParameterError(f"data {self.data!r}: only the built-in cockroach-ctr for now")
+
+
+def evaluation_seed(seed: int, index: int) -> int:
+    """Noise seed of evaluation ``index`` of a run seeded ``seed``."""
+    return int(np.random.SeedSequence([seed, index]).generate_state(1, np.uint64)[0])
+
+
+class _Runner:
+    def __init__(
+        self,
+        out: Path,
+        settings: FitSettings,
+        data: InsectData,
+        progress: Callable[[int, float], None] | None,
+    ) -> None:
+        self.settings = settings
+        self.plant = SimulatedRobot(
+            data,
+            reference=settings.reference,
+            kind=settings.transform,  # type: ignore[arg-type]
+            noise=settings.noise,
+            seed=settings.seed,
+        )
+        self.log = EvaluationLog(out / "evaluations.csv", self.plant.space.names)
+        self.done = {row.index: row for row in self.log.read()}
+        self.rows: list[LoggedEvaluation] = [self.done[i] for i in sorted(self.done)]
+        self.progress = progress
+        self.next_index = 0
+        self.fresh = 0
+
+    def evaluate(self, points: FloatArray, phase: str) -> FloatArray:
+        """Errors of ``points`` as evaluations next_index...; logged ones are replayed."""
+        batch = np.atleast_2d(points)
+        indices = list(range(self.next_index, self.next_index + batch.shape[0]))
+        self.next_index += batch.shape[0]
+        errors = np.empty(batch.shape[0])
+        todo = []
+        for k, index in enumerate(indices):
+            logged = self.done.get(index)
+            if logged is not None:
+                if (
+                    not np.allclose(logged.params, batch[k], rtol=1e-12, atol=0)
+                    or logged.phase != phase
+                ):
+                    raise FileFormatError(
+                        self.log.path,
+                        f"evaluation {index} in the log differs "
+                        "from the replay: the run's settings or code changed",
+                    )
+                errors[k] = logged.error
+            else:
+                todo.append(k)
+        if todo:
+            seeds = np.array(
+                [evaluation_seed(self.settings.seed, indices[k]) for k in todo], dtype=np.uint64
+            )
+            result = self.plant.evaluate(batch[todo], seeds=seeds)
+            new = []
+            for j, k in enumerate(todo):
+                errors[k] = result.errors[j]
+                row = LoggedEvaluation(
+                    indices[k],
+                    phase,
+                    int(seeds[j]),
+                    batch[k],
+                    float(result.errors[j]),
+                    float(result.rms_deg[j]),
+                )
+                new.append(row)
+                self.done[row.index] = row
+            self.log.append(new)
+            self.rows.extend(new)
+            self.fresh += len(new)
+        if self.progress is not None:
+            self.progress(self.next_index, min(r.error for r in self.rows))
+        return errors
+
+
+def run_fit(
+    out: Path,
+    settings: FitSettings,
+    *,
+    resume: bool = False,
+    progress: Callable[[int, float], None] | None = None,
+) -> dict[str, Any]:
+    """Run (or, with ``resume``, continue) the protocol in folder ``out``; returns the summary."""
+    settings.check()
+    out.mkdir(parents=True, exist_ok=True)
+    saved = out / "settings.json"
+    if resume:
+        if not saved.exists():
+            raise FileNotFoundError(f"{saved}: nothing to resume (no settings.json)")
+        settings = FitSettings(**json.loads(saved.read_text()))
+    elif (out / "evaluations.csv").exists():
+        raise FileFormatError(out, "holds a run already: pass --resume, or choose another --out")
+    saved.write_text(json.dumps(asdict(settings), indent=2))
+    started = time.perf_counter()
+    data = default_data()
+    runner = _Runner(out, settings, data, progress)
+    space = runner.plant.space
+    start = space.initial
+    diag_seed = evaluation_seed(settings.seed, 0)
+    runner.evaluate(start, "diagnostic")
+    for _ in range(WARMUP):
+        runner.evaluate(start, "warmup")
+    optimizer = make_optimizer(
+        settings.optimizer, Bounds(space.lower, space.upper), start, settings.budget, settings.seed
+    )
+    while not optimizer.done:
+        if (
+            settings.optimizer == "smd"
+            and getattr(optimizer, "iterations", 0) >= settings.iterations
+        ):
+            break
+        points = optimizer.ask()
+        optimizer.tell(points, runner.evaluate(points, "search"))
+    search_rows = [r for r in runner.rows if r.phase == "search"]
+    best = min(search_rows + [r for r in runner.rows if r.phase == "warmup"], key=lambda r: r.error)
+    final = runner.evaluate(best.params, "final")
+    first_index = 0
+    traces = runner.plant.evaluate(
+        np.vstack([start, best.params]),
+        trajectories=True,
+        seeds=np.array([diag_seed, evaluation_seed(settings.seed, best.index)], dtype=np.uint64),
+    )
+    _write_trajectories(
+        out / "trajectories.h5", data, runner.plant, traces.trajectories, [first_index, best.index]
+    )
+    summary = {
+        "optimizer": settings.optimizer,
+        "transform": settings.transform,
+        "reference": settings.reference,
+        "dataset": settings.data,
+        "evaluations": len(runner.rows),
+        "evaluations_this_run": runner.fresh,
+        "error_initial": runner.rows[0].error,
+        "error_best": best.error,
+        "error_final_diagnostic": float(final[0]),
+        "rms_deg_initial": runner.rows[0].rms_deg,
+        "rms_deg_best": best.rms_deg,
+        "reference_range_deg": float(np.ptp(runner.plant.reference)),
+        "best_index": best.index,
+        "params_best": space.as_dict(best.params),
+        "params_initial": space.as_dict(start),
+        "restarts_at": [WARMUP + 1 + r for r in optimizer.restarts],
+        "share_full_duty_periods_best": full_duty_share(data, traces, index=1),
+        "seed": settings.seed,
+        "noise": settings.noise,
+        "wall_time_s": time.perf_counter() - started,
+    }
+    (out / "summary.json").write_text(json.dumps(summary, indent=2))
+    return summary
+
+
+def _write_trajectories(
+    path: Path,
+    data: InsectData,
+    plant: SimulatedRobot,
+    traces: dict[str, FloatArray],
+    indices: list[int],
+) -> None:
+    with h5py.File(path, "w") as handle:
+        handle.attrs["control_rate_hz"] = data.control_rate_hz
+        handle.attrs["reference"] = plant.reference_name
+        handle.create_dataset("emg_mV", data=data.emg.data)
+        handle.create_dataset("reference_deg", data=plant.reference)
+        for name, row in (("first", 0), ("best", 1)):
+            group = handle.create_group(name)
+            group.attrs["evaluation"] = indices[row]
+            for field, values in traces.items():
+                group.create_dataset(field, data=values[row], compression="gzip")

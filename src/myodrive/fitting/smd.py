@@ -1,0 +1,138 @@
+"""Stochastic Meta-Descent (Schraudolph 1999, "Local gain adaptation in stochastic gradient
+descent", ICANN; Schraudolph 2002, Neural Comput 14:1723-1738), as extended by the insect
+paper (§II.D) for a noisy, hardware-evaluated error.
+
+Per iteration, in the unit box:
+
+1. gradient by forward differences: E at p and at the d points p + d_j e_j
+   (g_j = (E(p + d_j e_j) - E(p)) / d_j);
+2. Hessian times v from the difference of gradients (the paper's eq. 1):
+   Hv = (g(p + r v) - g(p)) / r, another d + 1 evaluations at p + r v;
+3. SMD's updates: gains eta <- eta * max(1/2, 1 - mu g v); step dp = -eta g;
+   v <- lambda v - eta (g + lambda Hv);
+4. extension 1: in every dimension whose SMD step |dp_j| is smaller than |d_j|, step by d_j
+   if E(p + d_j e_j) < E(p) (already measured for the gradient), otherwise flip the sign of
+   d_j so the next iteration looks the other way — a linear search where SMD stalls;
+5. extension 2: when the best error has improved by less than ``tol`` (relative) for
+   ``patience`` iterations, restart from a new random point to look for another minimum.
+
+Choices the paper leaves open, documented here: the unit-box scaling; the error scaled by
+its first value (so mu and eta need no units); perturbations d_j = 0.1 (10 % of each range,
+the paper's "large with respect to the parameters" to rise above the noise); r = 0.05
+(||v|| is clipped to 1 so r v stays a small move); eta0 = 0.005 (stable: steps mostly below
+d_j, as the paper found), mu = 0.05, lambda = 0.99;
+points leaving the box are clipped, and a perturbation that would leave it is flipped.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Generator
+
+import numpy as np
+
+from myodrive.fitting.base import Bounds, Optimizer, Search
+from myodrive.recording import FloatArray
+
+
+class SMD(Optimizer):
+    """The paper's extended SMD (see the module documentation).
+
+    Parameters
+    ----------
+    perturbation
+        d_j in unit-box units.
+    r
+        Scale of the Hv difference (eq. 1).
+    eta, mu, lam
+        Initial gain, meta-gain, and SMD's lambda.
+    extended
+        Apply the paper's extension 1 (linear search where SMD's step is below d_j).
+    restart
+        Apply extension 2 (restart on convergence).
+    tol, patience
+        Convergence: relative improvement of the best error below ``tol`` for ``patience``
+        iterations.
+    """
+
+    name = "smd"
+
+    def __init__(
+        self,
+        bounds: Bounds,
+        start: FloatArray,
+        budget: int,
+        seed: int = 0,
+        *,
+        perturbation: float = 0.1,
+        r: float = 0.05,
+        eta: float = 0.005,
+        mu: float = 0.05,
+        lam: float = 0.99,
+        extended: bool = True,
+        restart: bool = True,
+        tol: float = 0.01,
+        patience: int = 3,
+    ) -> None:
+        self.perturbation = perturbation
+        self.r = r
+        self.eta0 = eta
+        self.mu = mu
+        self.lam = lam
+        self.extended = extended
+        self.restart = restart
+        self.tol = tol
+        self.patience = patience
+        self.iterations = 0
+        self.trace: list[dict[str, float]] = []
+        super().__init__(bounds, start, budget, seed)
+
+    def _gradient(
+        self, p: FloatArray, d: FloatArray
+    ) -> Generator[FloatArray, FloatArray, tuple[float, FloatArray, FloatArray, FloatArray]]:
+        """Yield p and its d perturbations; return (E(p), E(p + d_j e_j), g, the points)."""
+        points = np.vstack([p, np.clip(p + np.diag(d), 0.0, 1.0)])
+        values = yield points
+        steps = points[1:].diagonal() - p
+        steps = np.where(np.abs(steps) > 1e-12, steps, d)
+        g = (values[1:] - values[0]) / steps
+        return float(values[0]), values[1:], g, points
+
+    def search(self, u0: FloatArray) -> Search:
+        dim = u0.size
+        p = u0.copy()
+        while True:
+            eta = np.full(dim, self.eta0)
+            v = np.zeros(dim)
+            d = np.full(dim, self.perturbation)
+            best = np.inf
+            stale = 0
+            while True:
+                d = np.where((p + d > 1.0) | (p + d < 0.0), -d, d)  # stay inside the box
+                e0, e_plus, g, _ = yield from self._gradient(p, d)
+                norm = np.linalg.norm(v)
+                direction = v / norm if norm > 1.0 else v
+                q = np.clip(p + self.r * direction, 0.0, 1.0)
+                q_d = np.where((q + d > 1.0) | (q + d < 0.0), -d, d)
+                _, _, g_q, _ = yield from self._gradient(q, q_d)
+                moved = np.linalg.norm(q - p)
+                hv = (g_q - g) / self.r if moved > 0 else np.zeros(dim)
+                eta = eta * np.maximum(0.5, 1.0 - self.mu * g * v)
+                step = -eta * g
+                v = self.lam * v - eta * (g + self.lam * hv)
+                if self.extended:
+                    small = np.abs(step) < np.abs(d)
+                    better = e_plus < e0
+                    step = np.where(small & better, d, np.where(small, 0.0, step))
+                    d = np.where(small & ~better, -d, d)
+                p = np.clip(p + step, 0.0, 1.0)
+                self.iterations += 1
+                self.trace.append({"iteration": self.iterations, "error": float(e0)})
+                if e0 < best * (1.0 - self.tol):
+                    best = e0
+                    stale = 0
+                else:
+                    stale += 1
+                if self.restart and stale >= self.patience:
+                    self.restarts.append(self.evaluations)
+                    p = self.rng.uniform(0.0, 1.0, dim)
+                    break

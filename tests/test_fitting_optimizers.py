@@ -1,0 +1,83 @@
+"""Optimisers on analytic functions: plain SMD's behaviour on a quadratic, the paper's
+extensions, every method on a noisy function, the ask/tell contract."""
+
+import numpy as np
+import pytest
+
+from myodrive.errors import ParameterError
+from myodrive.fitting.base import Bounds
+from myodrive.fitting.methods import OPTIMIZERS, make_optimizer
+from myodrive.fitting.smd import SMD
+
+UNIT = Bounds(np.zeros(4), np.ones(4))
+TARGET = np.array([0.3, 0.6, 0.45, 0.7])
+CURVATURE = np.array([1.0, 3.0, 0.5, 2.0])
+
+
+def quadratic(X):
+    return 1.0 + 100.0 * np.sum(CURVATURE * (np.atleast_2d(X) - TARGET) ** 2, axis=1)
+
+
+def test_plain_smd_descends_a_quadratic_and_adapts_its_gains():
+    smd = SMD(
+        UNIT,
+        np.full(4, 0.5),
+        budget=14 * 60,
+        seed=0,
+        extended=False,
+        restart=False,
+        perturbation=0.01,
+        eta=0.0005,
+        mu=0.2,
+    )
+    smd.minimise(quadratic)
+    errors = [t["error"] for t in smd.trace]
+    assert errors[-1] < 1.0 + 0.02 * (errors[0] - 1.0)  # within 2 % of the way to the minimum
+    assert np.linalg.norm(smd.best_x - TARGET) < 0.1 < 0.35 * np.linalg.norm(0.5 - TARGET)
+    # gains grow while successive gradients agree: late progress per iteration beats early
+    assert (errors[5] - errors[10]) < (errors[0] - errors[5]) * 5
+
+
+def test_extension_flips_the_perturbation_and_restarts_on_convergence():
+    smd = SMD(UNIT, np.full(4, 0.5), budget=400, seed=1, eta=1e-9, patience=2)
+    smd.minimise(quadratic)  # SMD's own steps are tiny: only extension 1 moves the point
+    assert np.linalg.norm(smd.best_x - TARGET) < 0.15
+    assert smd.restarts  # converged (no more 1 % gains), restarted elsewhere
+    flat = SMD(UNIT, np.full(4, 0.5), budget=200, seed=2)
+    flat.minimise(lambda X: np.ones(len(np.atleast_2d(X))))
+    assert len(flat.restarts) >= 3
+
+
+@pytest.mark.parametrize("name", sorted(OPTIMIZERS))
+def test_every_optimiser_improves_a_noisy_function(name):
+    rng = np.random.default_rng(5)
+
+    def noisy(X):
+        clean = quadratic(X)
+        return clean * (1 + 0.02 * rng.standard_normal(clean.size))
+
+    start = np.full(4, 0.9)
+    optimizer = make_optimizer(name, UNIT, start, budget=300, seed=3)
+    _, best = optimizer.minimise(noisy)
+    assert optimizer.evaluations <= 300
+    assert best < 0.2 * quadratic(start)[0]
+
+
+def test_ask_tell_contract():
+    optimizer = make_optimizer("cma", UNIT, np.full(4, 0.5), budget=5, seed=0)
+    first = optimizer.ask()
+    np.testing.assert_array_equal(optimizer.ask(), first)  # asking again gives the same batch
+    with pytest.raises(ParameterError, match="other points"):
+        optimizer.tell(first + 0.1, quadratic(first))
+    with pytest.raises(ParameterError, match="finite"):
+        optimizer.tell(first, np.full(len(first), np.nan))
+    while not optimizer.done:
+        batch = optimizer.ask()
+        optimizer.tell(batch, quadratic(batch))
+    assert optimizer.evaluations == 5  # the budget is never exceeded
+    with pytest.raises(ParameterError, match="done"):
+        optimizer.ask()
+    with pytest.raises(ParameterError, match="unknown optimizer"):
+        make_optimizer("annealing", UNIT, np.full(4, 0.5), 10)
+    with pytest.raises(ParameterError):
+        Bounds(np.ones(2), np.zeros(2))

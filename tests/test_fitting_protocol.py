@@ -1,0 +1,137 @@
+"""The paper's protocol: files, durable log, resume after a crash (kill -9 included)."""
+
+import json
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from myodrive.cli.main import run
+from myodrive.errors import FileFormatError
+from myodrive.fitting.protocol import WARMUP, FitSettings, run_fit
+from myodrive.fitting.runlog import EvaluationLog
+
+SETTINGS = FitSettings(reference="quarter", optimizer="smd", budget=42, iterations=3, seed=4)
+
+
+@pytest.fixture(scope="module")
+def reference_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("runs") / "whole"
+    return out, run_fit(out, SETTINGS)
+
+
+def test_protocol_files_and_summary(reference_run):
+    out, summary = reference_run
+    for name in ("evaluations.csv", "trajectories.h5", "summary.json", "settings.json"):
+        assert (out / name).exists(), name
+    rows = EvaluationLog(out / "evaluations.csv", tuple(summary["params_best"])).read()
+    phases = [r.phase for r in rows]
+    assert phases[0] == "diagnostic" and phases[1 : 1 + WARMUP] == ["warmup"] * WARMUP
+    assert phases[-1] == "final" and phases.count("search") == 42
+    assert summary["evaluations"] == len(rows) == 1 + WARMUP + 42 + 1
+    for key in (
+        "optimizer",
+        "evaluations",
+        "error_initial",
+        "error_best",
+        "rms_deg_best",
+        "params_best",
+        "seed",
+    ):
+        assert key in summary
+    assert summary["error_best"] == min(r.error for r in rows if r.phase != "final")
+    assert summary["error_best"] < summary["error_initial"]
+
+
+def truncate_with_garbage(log: Path, keep_lines: int) -> None:
+    lines = log.read_text().splitlines(keepends=True)
+    log.write_text("".join(lines[: keep_lines + 1]) + lines[keep_lines + 1][:17])  # cut mid-line
+
+
+def test_resume_after_a_crash_matches_the_uninterrupted_run(reference_run, tmp_path):
+    _, whole = reference_run
+    out = tmp_path / "crashed"
+    run_fit(out, SETTINGS)
+    truncate_with_garbage(out / "evaluations.csv", keep_lines=25)
+    (out / "summary.json").unlink()
+    resumed = run_fit(out, SETTINGS, resume=True)
+    assert resumed["evaluations_this_run"] == whole["evaluations"] - 25
+    for key in ("error_best", "params_best", "best_index", "evaluations", "error_initial"):
+        assert resumed[key] == whole[key], key
+
+
+def test_a_damaged_line_before_the_end_is_refused(reference_run, tmp_path):
+    out = tmp_path / "damaged"
+    run_fit(out, SETTINGS)
+    log = out / "evaluations.csv"
+    lines = log.read_text().splitlines(keepends=True)
+    lines[5] = lines[5].replace("warmup", "warmup!")
+    log.write_text("".join(lines))
+    with pytest.raises(FileFormatError, match="line 6 is damaged"):
+        run_fit(out, SETTINGS, resume=True)
+
+
+def test_a_new_run_refuses_an_old_folder(reference_run):
+    out, _ = reference_run
+    with pytest.raises(FileFormatError, match="--resume"):
+        run_fit(out, SETTINGS)
+
+
+def test_kill_9_then_resume(reference_run, tmp_path):
+    _, whole = reference_run
+    out = tmp_path / "killed"
+    command = [
+        sys.executable,
+        "-m",
+        "myodrive",
+        "fit",
+        "--out",
+        str(out),
+        "--optimizer",
+        "smd",
+        "--budget",
+        "42",
+        "--iterations",
+        "3",
+        "--seed",
+        "4",
+        "--json",
+    ]
+    process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    log = out / "evaluations.csv"
+    deadline = time.time() + 120
+    while time.time() < deadline:
+        if log.exists() and log.read_text().count("\n") > 20:
+            break
+        time.sleep(0.005)
+    process.send_signal(signal.SIGKILL)
+    process.wait()
+    logged = log.read_text().count("\n") - 1
+    assert 0 < logged < whole["evaluations"], "the run was not interrupted"
+    with pytest.raises(SystemExit) as done:
+        run(["fit", "--out", str(out), "--resume", "--json"])
+    assert done.value.code == 0
+    resumed = json.loads((out / "summary.json").read_text())
+    assert resumed["evaluations_this_run"] <= whole["evaluations"] - logged + 1
+    for key in ("error_best", "params_best", "best_index", "evaluations"):
+        assert resumed[key] == whole[key], key
+
+
+def test_report_rebuilds_the_figures_from_the_files(reference_run, capsys):
+    out, _ = reference_run
+    for figure in out.glob("*.png"):
+        figure.unlink()
+    with pytest.raises(SystemExit) as done:
+        run(["report", str(out)])
+    assert done.value.code == 0
+    assert {p.name for p in out.glob("*.png")} == {
+        "search.png",
+        "angles.png",
+        "transform.png",
+        "duty_vs_emg.png",
+    }
+    assert np.isfinite(json.loads((out / "summary.json").read_text())["error_best"])
