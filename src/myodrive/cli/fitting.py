@@ -37,12 +37,17 @@ def fit(
     transform: Annotated[
         str, typer.Option(help="standard, pulse or dynamic-exhaust.")
     ] = "standard",
-    optimizer: Annotated[str, typer.Option(help="smd, cma, nelder-mead, powell, random.")] = "smd",
+    optimizer: Annotated[
+        str, typer.Option(help="smd, cma, nelder-mead, powell, tpe, random.")
+    ] = "smd",
     budget: Annotated[
         int, typer.Option(help="Evaluations for the optimiser (after warm-up).")
     ] = 220,
     seed: Annotated[int, typer.Option(help="Seed of the noise and the optimiser.")] = 0,
     iterations: Annotated[int, typer.Option(help="SMD: most iterations (the paper: 15).")] = 15,
+    remote: Annotated[
+        str | None, typer.Option("--remote", help="HOST:PORT of a plant server.")
+    ] = None,
     resume: Annotated[bool, typer.Option("--resume", help="Continue the run in --out.")] = False,
     as_json: Annotated[bool, typer.Option("--json", help="Print the summary as JSON.")] = False,
 ) -> None:
@@ -78,7 +83,13 @@ def fit(
         def report(done: int, best: float) -> None:
             bar.update(task, completed=min(done, total), best=f"{best:.4g} deg^2")
 
-        summary = run_fit(out, settings, resume=resume, progress=report)
+        summary = run_fit(
+            out,
+            settings,
+            resume=resume,
+            progress=report,
+            remote=parse_address(remote) if remote else None,
+        )
     write_report(out)
     if as_json:
         print(json.dumps(summary))
@@ -88,6 +99,46 @@ def fit(
         f"{summary['rms_deg_best']:.2f} deg in {summary['evaluations']} evaluations "
         f"({summary['evaluations_this_run']} this run); files and figures in {out}"
     )
+
+
+def parse_address(text: str) -> tuple[str, int]:
+    """HOST:PORT -> (host, port), refusing anything else."""
+    host, _, port = text.rpartition(":")
+    if not host or not port.isdigit() or not 0 < int(port) < 65536:
+        raise ParameterError(f"--remote must be HOST:PORT, got {text!r}")
+    return host, int(port)
+
+
+def serve(
+    host: Annotated[
+        str, typer.Option(help="Address to listen on (loopback by default).")
+    ] = "127.0.0.1",
+    port: Annotated[int, typer.Option(help="TCP port.")] = 8765,
+    reference: Annotated[str, typer.Option(help="full or quarter.")] = "quarter",
+    transform: Annotated[
+        str, typer.Option(help="standard, pulse or dynamic-exhaust.")
+    ] = "standard",
+    noise: Annotated[str, typer.Option(help="on or off.")] = "on",
+) -> None:
+    """Serve the simulated robot to ``myodrive fit --remote HOST:PORT`` until interrupted."""
+    from myodrive.fitting.remote import PlantServer
+    from myodrive.insect.data import default_data
+    from myodrive.insect.plant import SimulatedRobot
+
+    if transform not in TRANSFORMS or noise not in ("on", "off"):
+        raise ParameterError("--transform or --noise out of range")
+    plant = SimulatedRobot(
+        default_data(),
+        reference=reference,
+        kind=TRANSFORMS[transform],  # type: ignore[arg-type]
+        noise=noise == "on",
+    )
+    with PlantServer(plant, host, port) as server:
+        console.print(f"serving the simulated robot on {host}:{server.address[1]} (Ctrl-C stops)")
+        try:
+            server.serve_forever()
+        except KeyboardInterrupt:
+            console.print(f"stopped after {server.evaluations} evaluations")
 
 
 def report(run: Annotated[Path, typer.Argument(help="A folder written by myodrive fit.")]) -> None:

@@ -141,13 +141,14 @@ def plot(
     console.print(f"wrote {out}")
 
 
-from myodrive.cli.fitting import fit, report  # noqa: E402
+from myodrive.cli.fitting import fit, report, serve  # noqa: E402
 from myodrive.cli.insect import demo, simulate  # noqa: E402
 
 app.command()(demo)
 app.command()(simulate)
 app.command()(fit)
 app.command()(report)
+app.command()(serve)
 
 
 def _fail(message: str) -> None:

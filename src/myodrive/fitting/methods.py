@@ -1,5 +1,6 @@
 """Optimisers from well-kept libraries behind the same ask/tell interface: CMA-ES (pycma),
-Nelder-Mead and Powell (scipy.optimize), and a bounded random search as the baseline."""
+Nelder-Mead and Powell (scipy.optimize), model-based TPE (Optuna), and a bounded random
+search as the baseline."""
 
 from __future__ import annotations
 
@@ -163,12 +164,55 @@ class RandomSearch(Optimizer):
                 best, best_u = float(values[k]), points[k]
 
 
+class TPE(Optimizer):
+    """Model-based search for expensive, noisy evaluations: Optuna's Tree-structured Parzen
+    Estimator (Bergstra et al. 2011), multivariate, seeded, in the unit box. The start point
+    is the first trial; then ``batch`` trials are asked at a time and evaluated as one batch;
+    ``startup`` random trials precede the model."""
+
+    name = "tpe"
+
+    def __init__(
+        self,
+        bounds: Bounds,
+        start: FloatArray,
+        budget: int,
+        seed: int = 0,
+        *,
+        batch: int = 8,
+        startup: int = 16,
+    ) -> None:
+        self.batch = batch
+        self.startup = startup
+        super().__init__(bounds, start, budget, seed)
+
+    def search(self, u0: FloatArray) -> Search:
+        import optuna
+
+        optuna.logging.set_verbosity(optuna.logging.WARNING)
+        sampler = optuna.samplers.TPESampler(
+            seed=self.seed, n_startup_trials=self.startup, multivariate=True
+        )
+        study = optuna.create_study(sampler=sampler)
+        space: dict[str, optuna.distributions.BaseDistribution] = {
+            f"u{j}": optuna.distributions.FloatDistribution(0.0, 1.0) for j in range(u0.size)
+        }
+        study.enqueue_trial({f"u{j}": float(v) for j, v in enumerate(u0)})
+        while True:
+            trials = [study.ask(space) for _ in range(self.batch)]
+            points = np.array([[t.params[f"u{j}"] for j in range(u0.size)] for t in trials])
+            values = yield points
+            for trial, value in zip(trials, values, strict=False):
+                study.tell(trial, float(value))
+
+
 OPTIMIZERS: dict[str, type[Optimizer]] = {
     "smd": SMD,
     "cma": CMAES,
     "nelder-mead": NelderMead,
     "powell": Powell,
     "random": RandomSearch,
+    "tpe": TPE,
 }
 
 

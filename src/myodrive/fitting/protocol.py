@@ -27,6 +27,7 @@ import numpy as np
 from myodrive.errors import FileFormatError, ParameterError
 from myodrive.fitting.base import Bounds
 from myodrive.fitting.methods import OPTIMIZERS, make_optimizer
+from myodrive.fitting.remote import RemotePlant
 from myodrive.fitting.runlog import EvaluationLog, LoggedEvaluation
 from myodrive.insect.data import InsectData, default_data
 from myodrive.insect.figures import full_duty_share
@@ -64,6 +65,15 @@ class FitSettings:
             raise ParameterError(f"data {self.data!r}: only the built-in cockroach-ctr for now")
 
 
+def step_maxima_differences(
+    reference: FloatArray, robot: FloatArray, steps: int = 7
+) -> list[float]:
+    """|max(animal) - max(robot)| [deg] in each of ``steps`` equal parts of the scored
+    playing (one step cycle each): how well the angle maxima are matched (the seed, §IV)."""
+    parts = np.array_split(np.arange(reference.size), steps)
+    return [float(abs(reference[i].max() - robot[i].max())) for i in parts]
+
+
 def evaluation_seed(seed: int, index: int) -> int:
     """Noise seed of evaluation ``index`` of a run seeded ``seed``."""
     return int(np.random.SeedSequence([seed, index]).generate_state(1, np.uint64)[0])
@@ -76,15 +86,26 @@ class _Runner:
         settings: FitSettings,
         data: InsectData,
         progress: Callable[[int, float], None] | None,
+        remote: tuple[str, int] | None = None,
     ) -> None:
         self.settings = settings
-        self.plant = SimulatedRobot(
+        self.local = SimulatedRobot(
             data,
             reference=settings.reference,
             kind=settings.transform,  # type: ignore[arg-type]
             noise=settings.noise,
             seed=settings.seed,
         )
+        self.plant: SimulatedRobot | RemotePlant = self.local
+        if remote is not None:
+            self.plant = RemotePlant(*remote)
+            kind, reference = self.plant.space.kind, self.plant.reference_name
+            if kind != settings.transform or reference != settings.reference:
+                raise ParameterError(
+                    f"the plant at {remote[0]}:{remote[1]} runs the {kind} transform on the "
+                    f"{reference} reference; the run asks for {settings.transform} on "
+                    f"{settings.reference}"
+                )
         self.log = EvaluationLog(out / "evaluations.csv", self.plant.space.names)
         self.done = {row.index: row for row in self.log.read()}
         self.rows: list[LoggedEvaluation] = [self.done[i] for i in sorted(self.done)]
@@ -146,8 +167,11 @@ def run_fit(
     *,
     resume: bool = False,
     progress: Callable[[int, float], None] | None = None,
+    remote: tuple[str, int] | None = None,
 ) -> dict[str, Any]:
-    """Run (or, with ``resume``, continue) the protocol in folder ``out``; returns the summary."""
+    """Run (or, with ``resume``, continue) the protocol in folder ``out``; returns the summary.
+    With ``remote`` = (host, port) every evaluation goes to a plant server there
+    (:mod:`myodrive.fitting.remote`)."""
     settings.check()
     out.mkdir(parents=True, exist_ok=True)
     saved = out / "settings.json"
@@ -160,7 +184,7 @@ def run_fit(
     saved.write_text(json.dumps(asdict(settings), indent=2))
     started = time.perf_counter()
     data = default_data()
-    runner = _Runner(out, settings, data, progress)
+    runner = _Runner(out, settings, data, progress, remote)
     space = runner.plant.space
     start = space.initial
     diag_seed = evaluation_seed(settings.seed, 0)
@@ -188,8 +212,10 @@ def run_fit(
         seeds=np.array([diag_seed, evaluation_seed(settings.seed, best.index)], dtype=np.uint64),
     )
     _write_trajectories(
-        out / "trajectories.h5", data, runner.plant, traces.trajectories, [first_index, best.index]
+        out / "trajectories.h5", data, runner.local, traces.trajectories, [first_index, best.index]
     )
+    scored = traces.trajectories["angle_measured_deg"][1][-data.emg.n_samples :: 10]
+    maxima = step_maxima_differences(runner.local.reference, scored)
     summary = {
         "optimizer": settings.optimizer,
         "transform": settings.transform,
@@ -202,12 +228,15 @@ def run_fit(
         "error_final_diagnostic": float(final[0]),
         "rms_deg_initial": runner.rows[0].rms_deg,
         "rms_deg_best": best.rms_deg,
-        "reference_range_deg": float(np.ptp(runner.plant.reference)),
+        "reference_range_deg": float(np.ptp(runner.local.reference)),
+        "plant": f"remote {remote[0]}:{remote[1]}" if remote else "simulated",
         "best_index": best.index,
         "params_best": space.as_dict(best.params),
         "params_initial": space.as_dict(start),
         "restarts_at": [WARMUP + 1 + r for r in optimizer.restarts],
         "share_full_duty_periods_best": full_duty_share(data, traces, index=1),
+        "step_maxima_diff_deg_best": maxima,
+        "maxima_matched_within_3deg": int(sum(m <= 3.0 for m in maxima)),
         "seed": settings.seed,
         "noise": settings.noise,
         "wall_time_s": time.perf_counter() - started,
