@@ -135,3 +135,16 @@ def test_report_rebuilds_the_figures_from_the_files(reference_run, capsys):
         "duty_vs_emg.png",
     }
     assert np.isfinite(json.loads((out / "summary.json").read_text())["error_best"])
+
+
+def test_fit_on_data_from_a_file_matches_the_builtin(reference_run, tmp_path):
+    from myodrive import io
+    from myodrive.datasets.cockroach import cockroach_ctr
+
+    _, whole = reference_run
+    path = io.write(cockroach_ctr(), tmp_path / "roach.h5")
+    from_file = run_fit(tmp_path / "file", FitSettings(**{**SETTINGS.__dict__, "data": str(path)}))
+    for key in ("error_best", "params_best", "evaluations"):
+        assert from_file[key] == whole[key], key
+    with pytest.raises(FileNotFoundError, match="neither"):
+        FitSettings(data=str(tmp_path / "absent.h5")).check()

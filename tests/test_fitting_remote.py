@@ -1,6 +1,7 @@
 """The remote plant over loopback: same numbers as local, timeouts, a dead peer, and no
 evaluation lost or counted twice across a reconnect."""
 
+import json
 import signal
 import socket
 import subprocess
@@ -116,3 +117,34 @@ def test_fit_over_the_remote_plant_matches_a_local_fit(server, tmp_path):
     wrong = FitSettings(reference="full", optimizer="cma", budget=4)
     with pytest.raises(Exception, match="quarter reference"):
         run_fit(tmp_path / "wrong", wrong, remote=server.address)
+
+
+def test_fit_command_line_with_remote(server, tmp_path, capsys):
+    from myodrive.cli.main import run
+
+    host, port = server.address
+    with pytest.raises(SystemExit) as done:
+        run(
+            [
+                "fit",
+                "--remote",
+                f"{host}:{port}",
+                "--optimizer",
+                "tpe",
+                "--budget",
+                "16",
+                "--out",
+                str(tmp_path / "cli"),
+                "--json",
+            ]
+        )
+    assert done.value.code == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["plant"] == f"remote {host}:{port}" and summary["optimizer"] == "tpe"
+    for bad, needle in (
+        (["--remote", "nowhere"], "HOST:PORT"),
+        (["--optimizer", "annealing"], "unknown optimizer"),
+    ):
+        with pytest.raises(SystemExit) as failed:
+            run(["fit", "--out", str(tmp_path / "bad"), *bad])
+        assert failed.value.code == 2 and needle in capsys.readouterr().err

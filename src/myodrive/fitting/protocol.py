@@ -29,11 +29,13 @@ from myodrive.fitting.base import Bounds
 from myodrive.fitting.methods import OPTIMIZERS, make_optimizer
 from myodrive.fitting.remote import RemotePlant
 from myodrive.fitting.runlog import EvaluationLog, LoggedEvaluation
-from myodrive.insect.data import InsectData, default_data
+from myodrive.insect.data import InsectData, default_data, prepare
 from myodrive.insect.figures import full_duty_share
 from myodrive.insect.plant import SimulatedRobot
+from myodrive.io import read
 from myodrive.recording import FloatArray
 
+BUILTIN = "cockroach-ctr"
 WARMUP = 10
 PAPER_ITERATIONS = 15
 
@@ -61,8 +63,21 @@ class FitSettings:
             )
         if self.budget < 1 or self.iterations < 1:
             raise ParameterError("budget and iterations must be >= 1")
-        if self.data != "cockroach-ctr":
-            raise ParameterError(f"data {self.data!r}: only the built-in cockroach-ctr for now")
+        if self.data != BUILTIN and not Path(self.data).is_file():
+            raise FileNotFoundError(f"--data {self.data}: neither {BUILTIN} nor a file")
+
+
+def load_data(source: str) -> InsectData:
+    """The built-in data, or a recording file holding a 2-channel EMG (levator, depressor)
+    and a 1-channel angle at the animal's rates, run through the paper's preprocessing."""
+    if source == BUILTIN:
+        return default_data()
+    recordings = read(source)
+    emg = [r for r in recordings if r.n_channels == 2]
+    angle = [r for r in recordings if r.n_channels == 1]
+    if len(emg) != 1 or len(angle) != 1:
+        raise FileFormatError(source, "needs one 2-channel EMG and one 1-channel angle recording")
+    return prepare(emg[0], angle[0])
 
 
 def step_maxima_differences(
@@ -183,7 +198,7 @@ def run_fit(
         raise FileFormatError(out, "holds a run already: pass --resume, or choose another --out")
     saved.write_text(json.dumps(asdict(settings), indent=2))
     started = time.perf_counter()
-    data = default_data()
+    data = load_data(settings.data)
     runner = _Runner(out, settings, data, progress, remote)
     space = runner.plant.space
     start = space.initial
