@@ -186,3 +186,24 @@ def test_simulate_refuses_bad_parameter_files(tmp_path, capsys, text, needle):
     params.write_text(text)
     code, _, err = call(capsys, "simulate", "--params", str(params), "--out", str(tmp_path / "x"))
     assert code == 2 and needle in err
+
+
+def test_calibrate_and_predict_on_a_real_workbook(tmp_path, capsys):
+    workbook = data_path("elderly_dynamometry", "ID 2.xlsx")
+    calib = tmp_path / "calib.json"
+    code, _, err = call(capsys, "calibrate", str(workbook), "--out", str(calib))
+    assert code == 0, err
+    content = json.loads(calib.read_text())
+    assert set(content["muscles"]) == {"VL", "BF", "GL"}
+    assert set(content["muscles"]["VL"]) == {"A", "f_max_N", "s_max"}
+    assert {"r2", "r2_cv", "rmse_Nm"} <= set(content["trials"]["VL"])
+    assert content["n_table_entries"] > 10 and (tmp_path / "calib.png").exists()
+    code, _, err = call(
+        capsys, "predict", str(calib), str(workbook), "--out", str(tmp_path / "t.h5")
+    )
+    assert code == 0, err
+    assert io.read(tmp_path / "t.h5")[0].labels == ("knee_torque_emg",)
+    code, _, err = call(
+        capsys, "calibrate", str(workbook), "--out", str(tmp_path / "c.json"), "--trial", "TA"
+    )
+    assert code == 2 and "none of the trials" in err

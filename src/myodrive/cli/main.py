@@ -143,12 +143,15 @@ def plot(
 
 from myodrive.cli.fitting import fit, report, serve  # noqa: E402
 from myodrive.cli.insect import demo, simulate  # noqa: E402
+from myodrive.cli.myo import calibrate, predict  # noqa: E402
 
 app.command()(demo)
 app.command()(simulate)
 app.command()(fit)
 app.command()(report)
 app.command()(serve)
+app.command()(calibrate)
+app.command()(predict)
 
 
 def _fail(message: str) -> None:
