@@ -29,11 +29,17 @@ def subject(fs: float = 1000.0, seconds: float = 60.0, seed: int = 0):
         levels, holds = rng.uniform(0, 1, 40), rng.integers(1000, 3000, 40)
         a = np.repeat(levels, holds)[:n]
         sos = signal.butter(2, 1.0, fs=fs, output="sos")
-        rows.append(np.clip(signal.sosfiltfilt(sos, np.pad(a, (0, n - a.size), mode="edge")), 0, None))
+        rows.append(
+            np.clip(signal.sosfiltfilt(sos, np.pad(a, (0, n - a.size), mode="edge")), 0, None)
+        )
     s = np.vstack(rows)
     angle = np.radians(60.0)
-    forces = emg_to_force(s, s.max(axis=1)[:, None], np.array([-2.0, 1.5, -1.2])[:, None],
-                          np.array([2500.0, 3500.0, 1800.0])[:, None])
+    forces = emg_to_force(
+        s,
+        s.max(axis=1)[:, None],
+        np.array([-2.0, 1.5, -1.2])[:, None],
+        np.array([2500.0, 3500.0, 1800.0])[:, None],
+    )
     arms = np.array([moment_arm(DEFAULT_MUSCLES[m], angle) for m in MUSCLES])[:, None]
     return s, angle, (arms * forces).sum(axis=0) + rng.standard_normal(n)
 
@@ -51,8 +57,12 @@ def main() -> None:
             Myoprocessor(list(MUSCLES), use_tables=tables).fit(s, angle, torque)
             runs.append(time.perf_counter() - start)
         timings[name] = float(np.median(runs))
-    print(json.dumps({"date": date.today().isoformat(), "samples": int(torque.size),
-                      "median_s": timings}, indent=2))
+    print(
+        json.dumps(
+            {"date": date.today().isoformat(), "samples": int(torque.size), "median_s": timings},
+            indent=2,
+        )
+    )
 
 
 if __name__ == "__main__":

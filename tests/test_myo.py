@@ -138,3 +138,43 @@ def test_validation_on_the_real_dynamometry_recordings():
     for kind, values in report.items():
         assert 0.9 < values["r2_cv"] <= values["r2"] + 0.01 <= 1.0, kind
         assert values["rmse_cv_Nm"] > 0
+
+
+def workbook_trials():
+    return io.read(data_path("elderly_dynamometry", "ID 1.xlsx"))
+
+
+def test_bad_input_on_real_trials_is_handled_or_refused():
+    from myodrive.myo.validation import prepare_trials
+
+    trials = {t.name: t for t in workbook_trials()}
+    base = prepare_trials([trials["VL"], trials["BF"]])
+    # a large DC offset on a channel changes nothing (removed before rectification)
+    shifted = trials["VL"].with_data(trials["VL"].data + np.array([[0], [500], [0], [0], [0]]))
+    np.testing.assert_allclose(
+        prepare_trials([shifted, trials["BF"]]).envelopes, base.envelopes, atol=1e-9
+    )
+    # a load cell of the wrong sign: the trial's direction decides
+    flipped = trials["BF"].with_data(trials["BF"].data * np.array([[-1], [1], [1], [1], [1]]))
+    np.testing.assert_allclose(prepare_trials([trials["VL"], flipped]).torque, base.torque)
+    # NaN padding at the end of a short trial is cut, not filled
+    data = trials["BF"].data.copy()
+    data[:, -4000:] = np.nan
+    padded = trials["BF"].replace(
+        data=data,
+        missing_allowed=True,
+        metadata={
+            **trials["BF"].metadata,
+            "valid_samples": dict.fromkeys(trials["BF"].labels, data.shape[1] - 4000),
+        },
+    )
+    short = prepare_trials([trials["VL"], padded])
+    assert np.isfinite(short.envelopes).all() and short.torque.size == base.torque.size - 200
+    # flat and clipped channels are refused with the channel named
+    flat = trials["VL"].with_data(trials["VL"].data * np.array([[1], [1], [1], [1], [0]]))
+    with pytest.raises(ParameterError, match="GL: flat"):
+        prepare_trials([flat, trials["BF"]])
+    clipped = trials["VL"].data.copy()
+    clipped[1] = np.clip(clipped[1], -20, 20)
+    with pytest.raises(ParameterError, match="VL: saturated"):
+        prepare_trials([trials["VL"].with_data(clipped), trials["BF"]])

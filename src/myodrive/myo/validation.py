@@ -21,6 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from myodrive.errors import ParameterError
 from myodrive.myo.calibration import Myoprocessor
 from myodrive.preprocess import Envelope, Lowpass, OffsetRemoval
 from myodrive.recording import FloatArray, Recording
@@ -49,15 +50,23 @@ def prepare_trials(
     trial_sign: dict[str, float] | None = None,
 ) -> Prepared:
     """Envelopes (offset removed, rectified, 2nd-order 2 Hz Butterworth, zero-phase) of the
-    knee muscles and the 2 Hz low-passed load-cell torque [N m] = force [kgf] x g x
-    ``lever_m`` x the trial's sign, at 100 Hz."""
+    knee muscles and the 2 Hz low-passed load-cell torque [N m] = |force| [kgf] x g x
+    ``lever_m`` x the trial's sign, at 100 Hz.
+
+    Bad input is handled explicitly: NaN-padded short trials are cut to the part where
+    every channel is valid; DC offsets are removed before rectification; the load cell's
+    sign is ignored (a traction/compression cell may read either way) and the trial's
+    direction gives the torque's sign; flat or clipped channels are refused
+    (:func:`check_channels`)."""
     signs = TRIAL_SIGN if trial_sign is None else trial_sign
     envelopes, torques, labels = [], [], []
     for rec in trials:
         if rec.name not in signs:
             continue
+        # NaN padding of a short trial is cut, not filled: every channel's valid part
         valid = min(rec.metadata.get("valid_samples", {}).values(), default=rec.n_samples)
         rec = rec.samples(0, int(valid))
+        check_channels(rec, (*muscles, "force"), clipping_labels=tuple(muscles))
         emg = Envelope(cutoff_hz=2.0, order=2).offline(
             OffsetRemoval().offline(rec.select(list(muscles)))
         )
@@ -67,6 +76,39 @@ def prepare_trials(
         torques.append(signs[rec.name] * np.abs(force.data[0, ::step]) * G * lever_m)
         labels.append(np.full(torques[-1].size, rec.name))
     return Prepared(np.hstack(envelopes), np.concatenate(torques), np.concatenate(labels))
+
+
+def check_channels(
+    rec: Recording,
+    labels: tuple[str, ...],
+    saturation_share: float = 0.005,
+    clipping_labels: tuple[str, ...] | None = None,
+) -> None:
+    """Refuse flat channels and channels clipped at their ADC limits.
+
+    A channel is flat when it does not vary at all; an EMG channel (``clipping_labels``,
+    default all) is saturated when more than ``saturation_share`` of its samples sit
+    exactly at its extreme values (clipping). A force plateau legitimately repeats its
+    extreme, so force channels are checked for flatness only.
+
+    Raises
+    ------
+    ParameterError
+        Naming the trial, the channel and the problem.
+    """
+    for label in labels:
+        row = rec.channel(label)
+        row = row[np.isfinite(row)]
+        if row.size == 0 or np.ptp(row) == 0:
+            raise ParameterError(f"trial {rec.name!r}, channel {label}: flat (no signal)")
+        if clipping_labels is not None and label not in clipping_labels:
+            continue
+        at_limits = np.mean((row == row.max()) | (row == row.min()))
+        if at_limits > saturation_share:
+            raise ParameterError(
+                f"trial {rec.name!r}, channel {label}: saturated ({100 * at_limits:.1f} % of "
+                "samples at the extremes)"
+            )
 
 
 def _r2(measured: FloatArray, predicted: FloatArray) -> float:
