@@ -33,6 +33,19 @@ def _sample_time(data: InsectData) -> FloatArray:
     return np.arange(data.angle.n_samples) / data.pwm_rate_hz
 
 
+def _window(
+    data: InsectData, evaluation: Evaluation, index: int, window_s: tuple[float, float]
+) -> tuple[dict[str, FloatArray], FloatArray, np.ndarray, FloatArray, np.ndarray]:
+    """Scored-playing traces of one evaluation, tick and sample times [s], and the masks
+    selecting ``window_s``."""
+    tr = {k: _scored(data, v[index]) for k, v in evaluation.trajectories.items()}
+    t = _tick_time(data)
+    ts = _sample_time(data)
+    keep = (t >= window_s[0]) & (t < window_s[1])
+    keep_s = (ts >= window_s[0]) & (ts < window_s[1])
+    return tr, t, keep, ts, keep_s
+
+
 def figure_transform(
     data: InsectData,
     evaluation: Evaluation,
@@ -42,11 +55,7 @@ def figure_transform(
     index: int = 0,
 ) -> Path:
     """Fig. 4: EMG -> input pressure -> inlet duty -> actuator pressure -> joint angle."""
-    tr = {k: _scored(data, v[index]) for k, v in evaluation.trajectories.items()}
-    t = _tick_time(data)
-    keep = (t >= window_s[0]) & (t < window_s[1])
-    ts = _sample_time(data)
-    keep_s = (ts >= window_s[0]) & (ts < window_s[1])
+    tr, t, keep, ts, keep_s = _window(data, evaluation, index, window_s)
     fig, axes = plt.subplots(5, 1, sharex=True, figsize=(10, 11))
     for i, muscle in enumerate(("levator", "depressor")):
         axes[0].plot(t[keep], data.emg.data[i, keep], lw=0.6, label=muscle)
@@ -124,11 +133,7 @@ def figure_duty(
     index: int = 0,
 ) -> Path:
     """Fig. 7: depressor inlet duty commands against the depressor EMG and the angles."""
-    tr = {k: _scored(data, v[index]) for k, v in evaluation.trajectories.items()}
-    t = _tick_time(data)
-    keep = (t >= window_s[0]) & (t < window_s[1])
-    ts = _sample_time(data)
-    keep_s = (ts >= window_s[0]) & (ts < window_s[1])
+    tr, t, keep, ts, keep_s = _window(data, evaluation, index, window_s)
     fig, axes = plt.subplots(3, 1, sharex=True, figsize=(10, 7))
     axes[0].plot(t[keep], data.emg.data[1, keep], lw=0.6, color="C1")
     axes[0].set_ylabel("depressor\nEMG [mV]")
