@@ -1,0 +1,1 @@
+"""The human leg for the exoskeleton experiments: anthropometry and sagittal-plane dynamics."""
