@@ -56,10 +56,12 @@ def test_tondu_model_gives_the_datasheet_figures():
 
 def test_orifice_flow_choked_and_subsonic():
     q, b = 5e-9, 0.3
-    assert orifice_mass_flow(7e5, 1e5, q, b) == pytest.approx(q * 7e5)  # choked: ratio < b
-    assert orifice_mass_flow(7e5, 7e5, q, b) == 0.0
-    assert orifice_mass_flow(1e5, 7e5, q, b) == pytest.approx(-q * 7e5)  # reverse
-    mid = orifice_mass_flow(7e5, 0.65 * 7e5, q, b)
+    assert orifice_mass_flow(7e5, 1e5, q, b, 1 / (1 - b)) == pytest.approx(
+        q * 7e5
+    )  # choked: ratio < b
+    assert orifice_mass_flow(7e5, 7e5, q, b, 1 / (1 - b)) == 0.0
+    assert orifice_mass_flow(1e5, 7e5, q, b, 1 / (1 - b)) == pytest.approx(-q * 7e5)  # reverse
+    mid = orifice_mass_flow(7e5, 0.65 * 7e5, q, b, 1 / (1 - b))
     assert mid == pytest.approx(q * 7e5 * math.sqrt(1 - ((0.65 - b) / (1 - b)) ** 2))
 
 

@@ -10,6 +10,7 @@ several points at once are evaluated as one batch through the plant's batch kern
 
 from __future__ import annotations
 
+from abc import ABC, abstractmethod
 from collections.abc import Generator
 from dataclasses import dataclass
 
@@ -50,7 +51,7 @@ class Bounds:
         return np.asarray(self.lower + unit * (self.upper - self.lower))
 
 
-class Optimizer:
+class Optimizer(ABC):
     """Ask/tell driver around a search generator.
 
     Parameters
@@ -89,9 +90,9 @@ class Optimizer:
         self._finished = False
 
     # -- the method -----------------------------------------------------------------------
+    @abstractmethod
     def search(self, u0: FloatArray) -> Search:
-        """Yield batches of unit-box points, receive their scaled errors (subclasses)."""
-        raise NotImplementedError(f"{type(self).__name__} defines no search")
+        """The method: yield batches of unit-box points, receive their scaled errors."""
 
     # -- ask / tell -----------------------------------------------------------------------
     @property

@@ -11,29 +11,23 @@ import numba
 import numpy as np
 
 
-@numba.njit(cache=True, inline="always", error_model="numpy")
-def orifice_mass_flow(p_up: float, p_down: float, q: float, b: float) -> float:
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def orifice_mass_flow(p_up: float, p_down: float, q: float, b: float, inv_span: float) -> float:
     """ISO 6358 mass flow through an open valve [kg/s], positive from ``p_up`` to ``p_down``.
 
-    ``q`` = C rho_0 sqrt(T_0 / T) [kg/(s Pa)] (sonic conductance times reference density);
-    choked (``p_down / p_up <= b``): ``q p_up``; subsonic:
-    ``q p_up sqrt(1 - ((r - b) / (1 - b))^2)``. Reverse pressure gives reverse flow.
+    ``q`` = C rho_0 sqrt(T_0 / T) [kg/(s Pa)] (sonic conductance times reference density),
+    ``b`` the critical pressure ratio, ``inv_span`` = 1 / (1 - b). Choked
+    (``p_down / p_up <= b``): ``q p_up``; subsonic: ``q p_up sqrt(1 - ((r - b) / (1 - b))^2)``.
+    Reverse pressure gives reverse flow. Branch-free, so the kernels vectorise it.
     """
-    sign = 1.0
-    high, low = p_up, p_down
-    if high < low:
-        sign, high, low = -1.0, p_down, p_up
-    if high <= 0.0:
-        return 0.0
-    ratio = low / high
-    flow = q * high
-    if ratio > b:
-        x = (ratio - b) * (1.0 / (1.0 - b))
-        flow *= math.sqrt(max(0.0, 1.0 - x * x))
-    return sign * flow
+    high = max(p_up, p_down)
+    low = min(p_up, p_down)
+    x = max((low / high - b) * inv_span, 0.0)
+    flow = q * high * math.sqrt(max(1.0 - x * x, 0.0))
+    return flow * (2.0 * (p_up >= p_down) - 1.0)
 
 
-@numba.njit(cache=True, inline="always", error_model="numpy")
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def bpa_force(
     gauge_pa: float, contraction: float, area: float, a: float, b: float, k: float
 ) -> float:
@@ -42,17 +36,14 @@ def bpa_force(
     a = 3 / tan^2(alpha0), b = 1 / sin^2(alpha0) (braid angle alpha0), k the end-effect
     factor (Tondu & Lopez 2000, IEEE Control Syst Mag 20(2):15-38). A BPA cannot push:
     the force is 0 below atmospheric pressure and beyond the zero-force contraction.
+    Branch-free, so the kernels vectorise it.
     """
-    if gauge_pa <= 0.0:
-        return 0.0
     shortening = 1.0 - k * contraction
-    if shortening <= 0.0:
-        return 0.0
     force = area * gauge_pa * (a * shortening * shortening - b)
-    return force if force > 0.0 else 0.0
+    return max(force, 0.0) * (shortening > 0.0) * (gauge_pa > 0.0)
 
 
-@numba.njit(cache=True, inline="always", error_model="numpy")
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def bpa_volume(contraction: float, rest_volume: float, b: float, cos2: float) -> float:
     """Braid-geometry BPA volume [m^3]: ``V0 (1 - eps)(1 - (1 - eps)^2 cos^2 a0) / sin^2 a0``.
 
@@ -62,14 +53,14 @@ def bpa_volume(contraction: float, rest_volume: float, b: float, cos2: float) ->
     return rest_volume * b * s * (1.0 - s * s * cos2)
 
 
-@numba.njit(cache=True, inline="always", error_model="numpy")
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def bpa_volume_slope(contraction: float, rest_volume: float, b: float, cos2: float) -> float:
     """dV / d(eps) [m^3]: ``V0 (3 (1 - eps)^2 cos^2 a0 - 1) / sin^2 a0``."""
     s = 1.0 - contraction
     return rest_volume * b * (3.0 * s * s * cos2 - 1.0)
 
 
-@numba.njit(cache=True, inline="always", error_model="numpy")
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def _splitmix(z: np.uint64) -> np.uint64:
     z = z + np.uint64(0x9E3779B97F4A7C15)
     z = (z ^ (z >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
@@ -110,7 +101,7 @@ def gaussian(seed: np.uint64, tick: int, channel: int) -> float:
     return gaussian_pair(seed, tick, channel)[0]
 
 
-@numba.njit(cache=True, inline="always", error_model="numpy")
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def quantise(value: float, step: float, low: float, high: float) -> float:
     """ADC reading: nearest multiple of ``step``, clipped to [low, high]."""
     reading = round(value / step) * step

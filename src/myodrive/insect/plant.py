@@ -177,18 +177,21 @@ class SimulatedRobot:
                 raise ParameterError(f"{seed_array.size} seeds for {batch.shape[0]} vectors")
         kind = KIND_CODE[self.space.kind]
         traces: dict[str, FloatArray] = {}
+        common = (
+            self.settings,
+            self._packed,
+            self.emg,
+            self.diag_in,
+            self.diag_ex,
+            self.reference,
+            N_PLAYS,
+        )
         if trajectories:
             parts = [
                 run_lanes(
                     blocks[i : i + LANES],
                     kind,
-                    self.settings,
-                    self._packed,
-                    self.emg,
-                    self.diag_in,
-                    self.diag_ex,
-                    self.reference,
-                    N_PLAYS,
+                    *common,
                     seed_array[i : i + LANES],
                     self.noise,
                     True,
@@ -199,19 +202,7 @@ class SimulatedRobot:
             stacked = np.concatenate([part[1] for part in parts])
             traces = {name: stacked[:, :, i] for i, name in enumerate(FIELD_NAMES)}
         else:
-            errors = simulate_batch(
-                blocks,
-                kind,
-                self.settings,
-                self._packed,
-                self.emg,
-                self.diag_in,
-                self.diag_ex,
-                self.reference,
-                N_PLAYS,
-                seed_array,
-                self.noise,
-            )
+            errors = simulate_batch(blocks, kind, *common, seed_array, self.noise)
         self.evaluations += batch.shape[0]
         n = self.reference.size
         return Evaluation(

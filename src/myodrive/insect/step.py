@@ -1,11 +1,9 @@
 """One physics step of every lane, compiled and branch-free so it vectorises: PWM and
 valves with delays, ISO 6358 flows, BPA pressure (capacitance with rectified inflow) and
-Tondu-Lopez force, joint mechanics with rigid stops. The laws are the same as the scalar
-reference functions in :mod:`myodrive.insect.physics`, which the tests check."""
+Tondu-Lopez force, joint mechanics with rigid stops. The laws themselves are the functions
+of :mod:`myodrive.insect.physics`, which the tests check."""
 
 from __future__ import annotations
-
-import math
 
 import numba
 import numpy as np
@@ -53,6 +51,7 @@ from myodrive.insect.layout import (
     X_P,
     X_TH,
 )
+from myodrive.insect.physics import bpa_force, bpa_volume, bpa_volume_slope, orifice_mass_flow
 
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
@@ -68,25 +67,14 @@ def _valve(is_open, count, command, on_steps, off_steps):
 
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
-def _flow(p_up, p_down, q, b, inv_span):
-    """ISO 6358 mass flow [kg/s] from p_up to p_down (negative if reversed), branch-free;
-    ``inv_span`` = 1 / (1 - b). Same law as :func:`myodrive.insect.physics.orifice_mass_flow`."""
-    high = max(p_up, p_down)
-    low = min(p_up, p_down)
-    x = max((low / high - b) * inv_span, 0.0)
-    flow = q * high * math.sqrt(max(1.0 - x * x, 0.0))
-    return flow * (2.0 * (p_up >= p_down) - 1.0)
-
-
-@numba.njit(cache=True, error_model="numpy", inline="always")
 def _pressure(p, v_in, v_ex, eps, eps_rate, supply, c):
     """One BPA over one step: capacitance with rectified inflow,
     dp/dt = n (R T mdot - p dV/dt) / V, V from the braid geometry (:func:`bpa_volume`) plus
     the dead volume; ``c`` the hoisted constants. Returns p [Pa abs]."""
-    s = 1.0 - eps
-    volume = c[0] * s * (1.0 - s * s * c[1]) + c[2]
-    dvolume = c[0] * (3.0 * s * s * c[1] - 1.0) * eps_rate
-    flow = v_in * _flow(supply, p, c[3], c[5], c[6]) - v_ex * _flow(p, c[8], c[4], c[5], c[6])
+    volume = bpa_volume(eps, c[0], c[14], c[1]) + c[2]
+    dvolume = bpa_volume_slope(eps, c[0], c[14], c[1]) * eps_rate
+    flow = v_in * orifice_mass_flow(supply, p, c[3], c[5], c[6])
+    flow -= v_ex * orifice_mass_flow(p, c[8], c[4], c[5], c[6])
     p_new = p + c[7] * (c[9] * flow - p * dvolume) / volume
     # an open inlet cannot fill past its source, nor an open exhaust empty below atmosphere
     filling = (v_in > 0.5) * (p <= supply) * 1.0
@@ -98,18 +86,16 @@ def _pressure(p, v_in, v_ex, eps, eps_rate, supply, c):
 
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
-def _force(p, eps, c):
-    """Tondu-Lopez force [N] of a BPA at absolute pressure p (:func:`bpa_force`)."""
-    shortening = 1.0 - c[13] * eps
-    force = c[11] * (p - c[8]) * (c[12] * shortening * shortening - c[14])
-    return max(force, 0.0) * (shortening > 0.0)
+def _bpa_force(p, eps, c):
+    """:func:`bpa_force` at absolute pressure p [Pa] with the hoisted constants."""
+    return bpa_force(p - c[8], eps, c[11], c[12], c[14], c[13])
 
 
 @numba.njit(cache=True, error_model="numpy")
 def constants(robot, dt):
     """The constants the physics step reads, gathered once per run."""
     c = np.zeros(24)
-    c[0] = robot[R_V0] * robot[R_BT]
+    c[0] = robot[R_V0]
     c[1] = robot[R_COS2]
     c[2] = robot[R_VDEAD]
     c[3] = robot[R_QIN]
@@ -207,7 +193,7 @@ def _substep(S, W, c, lanes, fs, fphase, period, dt, on_steps, off_steps):
         S[X_P * L + lane] = p_lev
         S[(X_P + 1) * L + lane] = p_dep
         # joint: I dw/dt = r (F_dep - F_lev) - c w - smoothed Coulomb friction; rigid stops
-        torque = arm * (_force(p_dep, eps_dep, local) - _force(p_lev, eps_lev, local))
+        torque = arm * (_bpa_force(p_dep, eps_dep, local) - _bpa_force(p_lev, eps_lev, local))
         torque -= damping * omega + friction * omega / (abs(omega) + smoothing)
         omega += step * torque
         theta += dt * omega

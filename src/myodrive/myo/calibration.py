@@ -24,7 +24,7 @@ import tomli_w
 from scipy import optimize
 
 from myodrive.errors import FileFormatError, LengthMismatchError, NonFiniteDataError, ParameterError
-from myodrive.myo.force import A_BOUNDS, F_MAX_BOUNDS_N, emg_to_force
+from myodrive.myo.force import A_BOUNDS, F_MAX_BOUNDS_N, emg_to_force, shape
 from myodrive.myo.geometry import DEFAULT_MUSCLES, MuscleGeometry, moment_arm
 from myodrive.recording import FloatArray
 
@@ -179,7 +179,7 @@ class Myoprocessor:
 
         def residuals(theta: FloatArray) -> FloatArray:
             a, f = unpack(theta)
-            model = (arms * f[:, None] * _shape(x, a[:, None])).sum(axis=0)
+            model = (arms * f[:, None] * shape(x, a[:, None])).sum(axis=0)
             return np.asarray(model - target)
 
         if free:
@@ -251,9 +251,3 @@ class Myoprocessor:
         ):
             raise FileFormatError(path, "calibration values must be finite")
         return model
-
-
-def _shape(x: FloatArray, a: FloatArray) -> FloatArray:
-    from myodrive.myo.force import shape
-
-    return shape(x, a)
