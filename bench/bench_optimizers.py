@@ -29,12 +29,13 @@ from myodrive.insect.plant import SimulatedRobot
 
 def run(name: str, plant: SimulatedRobot, seed: int, budget: int) -> tuple[list[float], float]:
     space = plant.space
-    optimizer = make_optimizer(name, Bounds(space.lower, space.upper), space.initial, budget, seed)
+    options = {"max_iterations": 15} if name == "smd" else {}
+    optimizer = make_optimizer(
+        name, Bounds(space.lower, space.upper), space.initial, budget, seed, **options
+    )
     history: list[float] = []
     started = time.perf_counter()
     while not optimizer.done:
-        if name == "smd" and getattr(optimizer, "iterations", 0) >= 15:
-            break
         points = optimizer.ask()
         seeds = [evaluation_seed(seed, 100 + len(history) + i) for i in range(len(points))]
         errors = plant.evaluate(points, seeds=np.array(seeds, dtype=np.uint64)).errors

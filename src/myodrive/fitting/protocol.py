@@ -206,15 +206,16 @@ def run_fit(
     runner.evaluate(start, "diagnostic")
     for _ in range(WARMUP):
         runner.evaluate(start, "warmup")
+    options = {"max_iterations": settings.iterations} if settings.optimizer == "smd" else {}
     optimizer = make_optimizer(
-        settings.optimizer, Bounds(space.lower, space.upper), start, settings.budget, settings.seed
+        settings.optimizer,
+        Bounds(space.lower, space.upper),
+        start,
+        settings.budget,
+        settings.seed,
+        **options,
     )
     while not optimizer.done:
-        if (
-            settings.optimizer == "smd"
-            and getattr(optimizer, "iterations", 0) >= settings.iterations
-        ):
-            break
         points = optimizer.ask()
         optimizer.tell(points, runner.evaluate(points, "search"))
     search_rows = [r for r in runner.rows if r.phase == "search"]

@@ -52,6 +52,8 @@ class SMD(Optimizer):
     tol, patience
         Convergence: relative improvement of the best error below ``tol`` for ``patience``
         iterations.
+    max_iterations
+        Stop after this many iterations (the paper's protocol: 15); None runs to the budget.
     """
 
     name = "smd"
@@ -72,6 +74,7 @@ class SMD(Optimizer):
         restart: bool = True,
         tol: float = 0.01,
         patience: int = 3,
+        max_iterations: int | None = None,
     ) -> None:
         self.perturbation = perturbation
         self.r = r
@@ -82,6 +85,7 @@ class SMD(Optimizer):
         self.restart = restart
         self.tol = tol
         self.patience = patience
+        self.max_iterations = max_iterations
         self.iterations = 0
         self.trace: list[dict[str, float]] = []
         super().__init__(bounds, start, budget, seed)
@@ -107,6 +111,8 @@ class SMD(Optimizer):
             best = np.inf
             stale = 0
             while True:
+                if self.max_iterations is not None and self.iterations >= self.max_iterations:
+                    return
                 d = np.where((p + d > 1.0) | (p + d < 0.0), -d, d)  # stay inside the box
                 e0, e_plus, g, _ = yield from self._gradient(p, d)
                 norm = np.linalg.norm(v)
