@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from myodrive.insect.data import InsectData
-from myodrive.insect.layout import R_B, R_N, R_PSUP, R_QEX, R_QIN, R_RT, R_TOFF, R_TON, at
+from myodrive.insect.layout import R_B, R_N, R_PSUP, R_QEX, R_QIN, R_RT, R_TOFF, R_TON, X_PM, at
 from myodrive.insect.physics import bpa_force, bpa_volume, orifice_mass_flow
 from myodrive.insect.plant import SimulatedRobot
 from myodrive.insect.robot import P_ATM_PA, RobotParams
@@ -98,23 +98,42 @@ def test_fill_is_a_ramp_while_the_inlet_is_choked():
     assert slope == pytest.approx(expected, rel=0.005)
 
 
+@pytest.mark.parametrize("substeps", [2, 4, 10])
 @pytest.mark.parametrize("duty", [0.2, 0.25, 0.5, 0.735])
-def test_pwm_mean_duty_and_valve_delays(duty):
-    """55.9 Hz PWM of 100 substeps: the command is on for ceil(d P) of them; the valve opens
-    ceil(t_on/dt) substeps late and closes ceil(t_off/dt) late, so it is open for
-    ceil(d P) + ceil(t_off/dt) - ceil(t_on/dt) substeps of every period."""
-    p = plant()
+def test_pwm_mean_duty_and_valve_delays(duty, substeps):
+    """55.9 Hz PWM with exact edges: the command is on for d of every period T whatever the
+    physics step; the valve opens t_on after the command's rising edge and closes t_off after
+    its falling edge, so it is open for d + (t_off - t_on) / T of every period."""
+    robot = CLAMPED.model_copy(update={"substeps": substeps})
+    p = plant(robot)
     stream = RobotStream(p, p.space.initial, seed=0)
     rows = run_forced(stream, 10 * 60, inlet_lev=duty, exhaust_lev=0.0)[100:]  # whole periods
-    period = 10 * CLAMPED.substeps
-    dt = 1 / (FS * CLAMPED.substeps)
-    command = rows[:, 13].mean()
-    assert command == pytest.approx(math.ceil(duty * period) / period, abs=1e-12)
-    extra = math.ceil(p._packed[R_TOFF] / dt) - math.ceil(p._packed[R_TON] / dt)
-    assert rows[:, 8].mean() == pytest.approx(
-        (math.ceil(duty * period) + extra) / period, abs=1e-12
-    )
+    period_s = 10 / FS
+    assert rows[:, 13].mean() == pytest.approx(duty, abs=1e-12)
+    extra = (p._packed[R_TOFF] - p._packed[R_TON]) / period_s
+    assert rows[:, 8].mean() == pytest.approx(duty + extra, abs=1e-12)
     assert np.all(rows[:, 2] == duty)
+
+
+def test_valve_edges_lie_exactly_one_delay_after_the_command():
+    """Inlet commanded for 2 ticks across a PWM period boundary: it opens t_on after the
+    command's start, within a tick, and closes t_off after its end."""
+    for substeps in (2, 4, 10):
+        p = plant(CLAMPED.model_copy(update={"substeps": substeps}))
+        stream = RobotStream(p, p.space.initial, seed=0)
+        rows = np.vstack(
+            [
+                stream.step(0.0, 0.0, (1.0 if k in (19, 20) else 0.0, 0.0, 0.0, 0.0)).fields
+                for k in range(30)
+            ]
+        )
+        open_ticks = rows[:, 8].sum()  # open time [ticks]
+        expected = 2 + (p._packed[R_TOFF] - p._packed[R_TON]) * FS
+        assert open_ticks == pytest.approx(expected, abs=1e-9)
+        start = 19 + p._packed[R_TON] * FS  # opening instant [ticks]
+        first = int(start)
+        assert rows[first, 8] == pytest.approx(1 - (start - first), abs=1e-9)
+        assert rows[:first, 8].max() == 0.0
 
 
 def test_short_pulses_never_open_the_valve():
@@ -136,5 +155,5 @@ def test_controller_is_one_way():
     below = stream.step(0.9 * gauge / k_in, 0.0)
     assert below.duty[0] == 0.0
     above = stream.step(1.5 * gauge / k_in, 0.0)
-    expected = min(max(k_c * (k_in * 1.5 * gauge / k_in - stream.state[at(21, 0)]), 0.0), 1.0)
+    expected = min(max(k_c * (k_in * 1.5 * gauge / k_in - stream.state[at(X_PM, 0)]), 0.0), 1.0)
     assert above.duty[0] == pytest.approx(expected, abs=0.05) and above.duty[0] > 0

@@ -49,23 +49,25 @@ from __future__ import annotations
 # Run settings (not fitted).
 S_FS_TICK, S_THR_LEV, S_THR_DEP, S_RELEASE, S_HOLD_TICKS, S_PULSE_MAX_S = range(6)
 N_SETTINGS = 6
-# State.
-X_TH, X_OM, X_P, X_INV, X_INC, X_EXV, X_EXC, X_SPK, X_AREA, X_ONSET, X_LAST, X_PHASE, X_PM = (
+# State: angle [rad], speed [rad/s], BPA pressures [Pa abs], valves open (0/1) and how long
+# their command has differed [physics steps] (valve order: inlet levator, inlet depressor,
+# exhaust levator, exhaust depressor), spike detector, spike area
+# [mV s], pulse onset [physics steps], last commanded tick, sine and cosine of the supply
+# ripple's phase, measured pressures [kPa gauge].
+X_TH, X_OM, X_P, X_VALVE, X_WAITED, X_SPK, X_AREA, X_ONSET, X_LAST, X_PHASE, X_PM = (
     0,
     1,
     2,
     4,
-    6,
     8,
-    10,
     12,
     14,
     16,
     18,
     20,
-    21,
+    22,
 )
-N_STATE = 23
+N_STATE = 24
 # Recorded fields per tick.
 (F_PIN, F_DUTY, F_P, F_ANGLE, F_ANGLE_MEAS, F_INLET, F_EXHAUST, F_SUPPLY, F_COMMAND) = (
     0,
@@ -101,17 +103,24 @@ NO_ONSET = -1.0e18
 
 
 # Per-tick scratch rows (N_WORK rows of LANES lanes).
-(W_DUTY, W_EXHAUST, W_LIMIT, W_PULSE, W_SUPPLY, W_COMMANDED, W_OPEN_IN, W_OPEN_EX) = (
-    0,
-    2,
-    4,
-    6,
-    8,
-    9,
-    11,
-    13,
-)
-N_WORK = 15
+# Duties, exhaust duties, pulse lengths [s], pulse mode (0/1), supply [Pa abs], then each
+# valve's command over the tick (its value at the start, for how long [physics steps], its
+# value after) and plan (open at the start, two toggle instants [physics steps]).
+(
+    W_DUTY,
+    W_EXHAUST,
+    W_LIMIT,
+    W_PULSE,
+    W_SUPPLY,
+    W_COMMAND_START,
+    W_COMMAND_LENGTH,
+    W_COMMAND_END,
+    W_START_OPEN,
+    W_TOGGLE1,
+    W_TOGGLE2,
+) = (0, 2, 4, 6, 8, 9, 13, 17, 21, 25, 29)
+N_WORK = 33
+N_VALVES = 4
 LANES = 16  # lanes per kernel call and row stride of the state: a multiple of the SIMD width
 
 

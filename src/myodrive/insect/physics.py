@@ -11,7 +11,7 @@ import numba
 import numpy as np
 
 
-@numba.njit(cache=True, error_model="numpy", inline="always")
+@numba.njit(cache=True, error_model="numpy")
 def orifice_mass_flow(p_up: float, p_down: float, q: float, b: float, inv_span: float) -> float:
     """ISO 6358 mass flow through an open valve [kg/s], positive from ``p_up`` to ``p_down``.
 
@@ -27,7 +27,7 @@ def orifice_mass_flow(p_up: float, p_down: float, q: float, b: float, inv_span: 
     return flow * (2.0 * (p_up >= p_down) - 1.0)
 
 
-@numba.njit(cache=True, error_model="numpy", inline="always")
+@numba.njit(cache=True, error_model="numpy")
 def bpa_force(
     gauge_pa: float, contraction: float, area: float, a: float, b: float, k: float
 ) -> float:
@@ -43,7 +43,7 @@ def bpa_force(
     return max(force, 0.0) * (shortening > 0.0) * (gauge_pa > 0.0)
 
 
-@numba.njit(cache=True, error_model="numpy", inline="always")
+@numba.njit(cache=True, error_model="numpy")
 def bpa_volume(contraction: float, rest_volume: float, b: float, cos2: float) -> float:
     """Braid-geometry BPA volume [m^3]: ``V0 (1 - eps)(1 - (1 - eps)^2 cos^2 a0) / sin^2 a0``.
 
@@ -53,14 +53,14 @@ def bpa_volume(contraction: float, rest_volume: float, b: float, cos2: float) ->
     return rest_volume * b * s * (1.0 - s * s * cos2)
 
 
-@numba.njit(cache=True, error_model="numpy", inline="always")
+@numba.njit(cache=True, error_model="numpy")
 def bpa_volume_slope(contraction: float, rest_volume: float, b: float, cos2: float) -> float:
     """dV / d(eps) [m^3]: ``V0 (3 (1 - eps)^2 cos^2 a0 - 1) / sin^2 a0``."""
     s = 1.0 - contraction
     return rest_volume * b * (3.0 * s * s * cos2 - 1.0)
 
 
-@numba.njit(cache=True, error_model="numpy", inline="always")
+@numba.njit(cache=True, error_model="numpy")
 def _splitmix(z: np.uint64) -> np.uint64:
     z = z + np.uint64(0x9E3779B97F4A7C15)
     z = (z ^ (z >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
@@ -83,7 +83,7 @@ def gaussian_pair(seed: np.uint64, tick: int, channel: int) -> tuple[float, floa
     return radius * math.cos(angle), radius * math.sin(angle)
 
 
-@numba.njit(cache=True, error_model="numpy", inline="always")
+@numba.njit(cache=True, error_model="numpy")
 def bell(seed: np.uint64, tick: int, channel: int) -> float:
     """Cheap zero-mean, unit-variance sensor noise for (seed, tick, channel): the sum of the
     four 16-bit uniforms in one SplitMix64 hash (Irwin-Hall, bell-shaped, bounded at +-3.46),
@@ -101,7 +101,7 @@ def gaussian(seed: np.uint64, tick: int, channel: int) -> float:
     return gaussian_pair(seed, tick, channel)[0]
 
 
-@numba.njit(cache=True, error_model="numpy", inline="always")
+@numba.njit(cache=True, error_model="numpy")
 def quantise(value: float, step: float, low: float, high: float) -> float:
     """ADC reading: nearest multiple of ``step``, clipped to [low, high]."""
     reading = round(value / step) * step

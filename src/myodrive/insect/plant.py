@@ -143,6 +143,7 @@ class SimulatedRobot:
             raise ParameterError("hold_s must be >= 0 and pulse_max_s > 0")
         self.emg = np.ascontiguousarray(data.emg.data)
         self.diag_in, self.diag_ex = diagnostic_schedule()
+        self.diagnostic = np.ascontiguousarray(np.vstack((self.diag_in, self.diag_ex)))
         thresholds = spike_thresholds(data)
         self.settings = np.zeros(N_SETTINGS)
         self.settings[S_FS_TICK] = data.control_rate_hz
@@ -181,8 +182,7 @@ class SimulatedRobot:
             self.settings,
             self._packed,
             self.emg,
-            self.diag_in,
-            self.diag_ex,
+            self.diagnostic,
             self.reference,
             N_PLAYS,
         )

@@ -1,7 +1,7 @@
-"""One physics step of every lane, compiled and branch-free so it vectorises: PWM and
-valves with delays, ISO 6358 flows, BPA pressure (capacitance with rectified inflow) and
-Tondu-Lopez force, joint mechanics with rigid stops. The laws themselves are the functions
-of :mod:`myodrive.insect.physics`, which the tests check."""
+"""One physics step of every lane, compiled and branch-free so it vectorises: valves open
+for the fractions of the step their plans give, ISO 6358 flows, BPA pressure (capacitance
+with rectified inflow) and Tondu-Lopez force, joint mechanics with rigid stops. The laws
+themselves are the functions of :mod:`myodrive.insect.physics`, which the tests check."""
 
 from __future__ import annotations
 
@@ -34,41 +34,33 @@ from myodrive.insect.layout import (
     R_THMIN,
     R_V0,
     R_VDEAD,
-    W_COMMANDED,
-    W_DUTY,
-    W_EXHAUST,
-    W_LIMIT,
-    W_OPEN_EX,
-    W_OPEN_IN,
-    W_PULSE,
+    W_START_OPEN,
     W_SUPPLY,
-    X_EXC,
-    X_EXV,
-    X_INC,
-    X_INV,
+    W_TOGGLE1,
+    W_TOGGLE2,
     X_OM,
-    X_ONSET,
     X_P,
     X_TH,
 )
 from myodrive.insect.physics import bpa_force, bpa_volume, bpa_volume_slope, orifice_mass_flow
+from myodrive.insect.valves import open_fraction
 
 
-@numba.njit(cache=True, error_model="numpy", inline="always")
-def _valve(is_open, count, command, on_steps, off_steps):
-    """On/off valve with pull-in and drop-out delays [substeps], branch-free.
+@numba.njit(cache=True, error_model="numpy")
+def _fraction(W, lane, valve, j):
+    """Open fraction of a valve over physics step j of the tick, from its plan."""
+    return open_fraction(
+        W[(W_START_OPEN + valve) * LANES + lane],
+        W[(W_TOGGLE1 + valve) * LANES + lane],
+        W[(W_TOGGLE2 + valve) * LANES + lane],
+        float(j),
+    )
 
-    The valve takes the commanded state (0/1) once the command has differed from its state
-    for ``on_steps`` (opening) or ``off_steps`` (closing) consecutive substeps.
-    Returns (open 0/1, count), computed without branches."""
-    count = (count + 1.0) * abs(command - is_open)
-    switch = (count >= on_steps * command + off_steps * (1.0 - command)) * 1.0
-    return is_open + switch * (command - is_open), count * (1.0 - switch)
 
-
-@numba.njit(cache=True, error_model="numpy", inline="always")
+@numba.njit(cache=True, error_model="numpy")
 def _pressure(p, v_in, v_ex, eps, eps_rate, supply, c):
-    """One BPA over one step: capacitance with rectified inflow,
+    """One BPA over one step with its valves open for the fractions ``v_in``, ``v_ex`` of
+    it: capacitance with rectified inflow,
     dp/dt = n (R T mdot - p dV/dt) / V, V from the braid geometry (:func:`bpa_volume`) plus
     the dead volume; ``c`` the hoisted constants. Returns p [Pa abs]."""
     volume = bpa_volume(eps, c[0], c[14], c[1]) + c[2]
@@ -77,15 +69,15 @@ def _pressure(p, v_in, v_ex, eps, eps_rate, supply, c):
     flow -= v_ex * orifice_mass_flow(p, c[8], c[4], c[5], c[6])
     p_new = p + c[7] * (c[9] * flow - p * dvolume) / volume
     # an open inlet cannot fill past its source, nor an open exhaust empty below atmosphere
-    filling = (v_in > 0.5) * (p <= supply) * 1.0
+    filling = (v_in > 0.0) * (p <= supply) * 1.0
     p_new += filling * (min(p_new, supply) - p_new)
-    venting = (v_ex > 0.5) * (p >= c[8]) * 1.0
+    venting = (v_ex > 0.0) * (p >= c[8]) * 1.0
     p_new += venting * (max(p_new, c[8]) - p_new)
     # relief valve at the supply's maximum, anti-vacuum check valve at atmosphere
     return min(max(p_new, c[8]), c[10])
 
 
-@numba.njit(cache=True, error_model="numpy", inline="always")
+@numba.njit(cache=True, error_model="numpy")
 def _bpa_force(p, eps, c):
     """:func:`bpa_force` at absolute pressure p [Pa] with the hoisted constants."""
     return bpa_force(p - c[8], eps, c[11], c[12], c[14], c[13])
@@ -123,8 +115,9 @@ def constants(robot, dt):
 
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
-def _substep(S, W, c, lanes, fs, fphase, period, dt, on_steps, off_steps):
-    """One physics step of the first ``lanes`` lanes: PWM and valves, both BPAs, joint
+def _substep(S, W, c, lanes, j, dt):
+    """Physics step j of the tick, of ``dt`` [s], for the first ``lanes`` lanes: the valves'
+    open fractions from their plans (:mod:`myodrive.insect.valves`), both BPAs, joint
     mechanics. Rows are LANES apart, so the lanes' loop vectorises (SIMD)."""
     local = (
         c[0],
@@ -144,46 +137,16 @@ def _substep(S, W, c, lanes, fs, fphase, period, dt, on_steps, off_steps):
         c[14],
     )
     arm, inv_length, emin, thmin, thmax = c[15], c[16], c[17], c[18], c[19]
-    damping, friction, smoothing, step = c[20], c[21], c[22], c[23]
+    damping, friction, smoothing, impulse = c[20], c[21], c[22], c[23]
     L = LANES
     for lane in range(lanes):
         theta = S[X_TH * L + lane]
         omega = S[X_OM * L + lane]
         rate = arm * omega * inv_length
-        # commands: PWM from the period start (inlet) and toward its end (exhaust), or pulse
-        pulse = ((fs - S[X_ONSET * L + lane]) * dt < W[W_LIMIT * L + lane]) * 1.0
-        pwm = (fphase < W[W_DUTY * L + lane] * period) * 1.0
-        by_pulse = (W[W_PULSE * L + lane] > 0.5) * 1.0
-        cmd_lev = pwm + by_pulse * (pulse - pwm)
-        ex_lev = (fphase >= period - W[W_EXHAUST * L + lane] * period) * 1.0
-        pulse = ((fs - S[(X_ONSET + 1) * L + lane]) * dt < W[(W_LIMIT + 1) * L + lane]) * 1.0
-        pwm = (fphase < W[(W_DUTY + 1) * L + lane] * period) * 1.0
-        by_pulse = (W[(W_PULSE + 1) * L + lane] > 0.5) * 1.0
-        cmd_dep = pwm + by_pulse * (pulse - pwm)
-        ex_dep = (fphase >= period - W[(W_EXHAUST + 1) * L + lane] * period) * 1.0
-        W[W_COMMANDED * L + lane] += cmd_lev
-        W[(W_COMMANDED + 1) * L + lane] += cmd_dep
-        # valves (state, delay counter)
-        vin_lev, S[X_INC * L + lane] = _valve(
-            S[X_INV * L + lane], S[X_INC * L + lane], cmd_lev, on_steps, off_steps
-        )
-        S[X_INV * L + lane] = vin_lev
-        vex_lev, S[X_EXC * L + lane] = _valve(
-            S[X_EXV * L + lane], S[X_EXC * L + lane], ex_lev, on_steps, off_steps
-        )
-        S[X_EXV * L + lane] = vex_lev
-        vin_dep, S[(X_INC + 1) * L + lane] = _valve(
-            S[(X_INV + 1) * L + lane], S[(X_INC + 1) * L + lane], cmd_dep, on_steps, off_steps
-        )
-        S[(X_INV + 1) * L + lane] = vin_dep
-        vex_dep, S[(X_EXC + 1) * L + lane] = _valve(
-            S[(X_EXV + 1) * L + lane], S[(X_EXC + 1) * L + lane], ex_dep, on_steps, off_steps
-        )
-        S[(X_EXV + 1) * L + lane] = vex_dep
-        W[W_OPEN_IN * L + lane] += vin_lev
-        W[W_OPEN_EX * L + lane] += vex_lev
-        W[(W_OPEN_IN + 1) * L + lane] += vin_dep
-        W[(W_OPEN_EX + 1) * L + lane] += vex_dep
+        vin_lev = _fraction(W, lane, 0, j)
+        vin_dep = _fraction(W, lane, 1, j)
+        vex_lev = _fraction(W, lane, 2, j)
+        vex_dep = _fraction(W, lane, 3, j)
         # BPAs: the levator is longest at the upper stop, the depressor at the lower
         supply = W[W_SUPPLY * L + lane]
         eps_lev = emin + arm * (thmax - theta) * inv_length
@@ -195,7 +158,7 @@ def _substep(S, W, c, lanes, fs, fphase, period, dt, on_steps, off_steps):
         # joint: I dw/dt = r (F_dep - F_lev) - c w - smoothed Coulomb friction; rigid stops
         torque = arm * (_bpa_force(p_dep, eps_dep, local) - _bpa_force(p_lev, eps_lev, local))
         torque -= damping * omega + friction * omega / (abs(omega) + smoothing)
-        omega += step * torque
+        omega += impulse * torque
         theta += dt * omega
         omega += (theta <= thmin) * (max(omega, 0.0) - omega)
         omega += (theta >= thmax) * (min(omega, 0.0) - omega)

@@ -48,14 +48,14 @@ class RobotStream:
         self.plant = plant
         self.blocks = plant.space.kernel_block(vector)
         self.seeds = np.array([seed], dtype=np.uint64)
-        self.state, self.work = new_lanes(plant._packed, self.seeds, plant.noise)
+        self.state, self.work, self._parameters = new_lanes(
+            plant._packed, self.blocks, self.seeds, plant.noise
+        )
         n_sub = plant.robot.substeps
         self._constants = constants(plant._packed, 1.0 / (plant.settings[0] * n_sub))
         self.k = 0
-        self._out = np.zeros((1, N_FIELDS))
+        self._out = np.zeros((N_FIELDS, 1))
         self._measured = np.zeros(1)
-        self._x_lev = np.zeros(1)
-        self._x_dep = np.zeros(1)
         self._forced = np.full(4, -1.0)
 
     def step(
@@ -67,19 +67,17 @@ class RobotStream:
         """Advance one tick with the EMG samples [mV] (or forced inlet/exhaust duties)."""
         if not (np.isfinite(emg_levator) and np.isfinite(emg_depressor)):
             raise NonFiniteDataError(f"tick {self.k}: EMG sample is NaN or inf")
-        self._x_lev[0] = emg_levator
-        self._x_dep[0] = emg_depressor
         self._forced[:] = forced if forced is not None else (-1.0, -1.0, -1.0, -1.0)
         tick(
             self.state,
             self.work,
+            self._parameters,
             self._constants,
-            self.blocks,
             _kind(self.plant),
             self.plant.settings,
             self.plant._packed,
-            self._x_lev,
-            self._x_dep,
+            float(emg_levator),
+            float(emg_depressor),
             self._forced,
             self.k,
             self.seeds,
@@ -88,7 +86,7 @@ class RobotStream:
             self._measured,
         )
         self.k += 1
-        row = self._out[0].copy()
+        row = self._out[:, 0].copy()
         return TickOutput(
             duty=(float(row[F_DUTY]), float(row[F_DUTY + 1])),
             pressure_kpa=(float(row[F_P]), float(row[F_P + 1])),
