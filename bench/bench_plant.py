@@ -2,12 +2,14 @@
 
 Measures, in one run on this machine:
 - one evaluation through the batch kernel on one thread (median of repeats);
-- batch throughput, parameter sets per second, on every core numba uses;
+- batch throughput, parameter sets per second, on every core numba uses (median of
+  repeats, and the range);
 - the streaming runner (one compiled tick per Python call) on the same evaluation, the
   baseline measured in the same run, and its real-time factor (559 Hz ticks);
 against the 48 s one evaluation took on the paper's robot.
 
-Run: ``python bench/bench_plant.py [--batch 256] [--repeats 30] [--json out.json]``
+Run: ``python bench/bench_plant.py [--batch 256] [--repeats 30] [--batch-repeats 9]
+[--transform pulse] [--substeps 10] [--json out.json]``
 """
 
 from __future__ import annotations
@@ -34,6 +36,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--batch", type=int, default=256)
     parser.add_argument("--repeats", type=int, default=30)
+    parser.add_argument("--batch-repeats", type=int, default=9)
     parser.add_argument("--transform", default="standard")
     parser.add_argument("--substeps", type=int, default=None, help="physics steps per tick")
     parser.add_argument("--json", type=Path)
@@ -57,9 +60,12 @@ def main() -> None:
         plant.evaluate(start)
         single.append(time.perf_counter() - t)
     numba.set_num_threads(threads)
-    t = time.perf_counter()
-    plant.evaluate(batch)
-    batch_s = time.perf_counter() - t
+    batches = []
+    for _ in range(args.batch_repeats):
+        t = time.perf_counter()
+        plant.evaluate(batch)
+        batches.append(time.perf_counter() - t)
+    batch_s = float(np.median(batches))
     RobotStream(plant, start, seed=1).step(0.0, 0.0)  # compile the streaming entry point
     stream = RobotStream(plant, start, seed=1)
     t = time.perf_counter()
@@ -79,6 +85,7 @@ def main() -> None:
         "speedup_vs_paper_robot": PAPER_EVALUATION_S / median,
         "batch_size": args.batch,
         "batch_sets_per_s": args.batch / batch_s,
+        "batch_sets_per_s_range": [args.batch / max(batches), args.batch / min(batches)],
         "stream_evaluation_s": stream_s,
         "stream_realtime_factor": (ticks / data.control_rate_hz) / stream_s,
         "batch_speedup_vs_stream": stream_s / (batch_s / args.batch),

@@ -194,7 +194,7 @@ def test_parameter_vectors_are_validated(data):
 @pytest.mark.parametrize("kind", ["standard", "pulse", "dynamic"])
 def test_the_physics_step_sets_only_the_integration_error(data, kind):
     """PWM, pulse and valve edges are exact in time whatever the physics step, so the errors
-    at the default 4 substeps per tick agree with those at 40 (noise off) to a fraction of a
+    at the default 3 substeps per tick agree with those at 40 (noise off) to a fraction of a
     per cent: a step-locked PWM of 1/40 of a period would be off by several per cent."""
     coarse = SimulatedRobot(data, kind=kind, noise=False)
     fine = SimulatedRobot(data, kind=kind, noise=False, robot=RobotParams(substeps=40))
@@ -203,5 +203,5 @@ def test_the_physics_step_sets_only_the_integration_error(data, kind):
     vectors = start * np.exp(rng.normal(0, 0.5, (16, start.size)))
     vectors = np.clip(vectors, coarse.space.lower, coarse.space.upper)
     relative = np.abs(coarse.evaluate(vectors).errors / fine.evaluate(vectors).errors - 1)
-    assert coarse.robot.substeps == 4
+    assert coarse.robot.substeps == 3
     assert np.median(relative) < 2e-3 and relative.max() < 1e-2

@@ -182,14 +182,15 @@ class RobotParams(BaseModel):
     angle_step_deg: float = Field(360.0 / 4096, gt=0, description="12-bit ADC over one turn [deg].")
     # --- integration --------------------------------------------------------------------
     substeps: int = Field(
-        4,
+        3,
         ge=2,
         le=100,
         description=(
-            "Physics steps per 559 Hz control tick (4: 2.24 kHz). PWM and valve edges are exact "
+            "Physics steps per 559 Hz control tick (3: 1.68 kHz). PWM and valve edges are exact "
             "in time whatever the step (open fractions within a step), so the step only sets "
-            "the integration error of pressure and motion: errors at 4 substeps differ from "
-            "those at 100 by a median 0.03 % (32 parameter sets, noise off)."
+            "the integration error of pressure and motion: errors at 3 substeps differ from "
+            "those at 100 by a median 0.04 % (32 parameter sets, noise off); the joint's "
+            "natural frequency (~67 rad/s) times the step is 0.04."
         ),
     )
 
