@@ -96,6 +96,10 @@ def test_plot_writes_a_png(tmp_path, capsys):
             ["preprocess", "builtin:sample-emg", "o.h5", "--pipeline", "nope.toml"],
             "no such pipeline",
         ),
+        (["exo", "--out", "o", "--support", "7"], "support 7.0"),
+        (["exo", "--out", "o", "--task", "run"], "--task must be step or extension"),
+        (["exo", "--out", "o", "--fault", "force-nan@soon"], "KIND@SECONDS"),
+        (["exo", "--out", "o", "--calibration", "nope.json"], "no such calibration file"),
     ],
 )
 def test_user_errors_are_one_line_and_exit_2(tmp_path, capsys, monkeypatch, argv, needle):
@@ -207,3 +211,26 @@ def test_calibrate_and_predict_on_a_real_workbook(tmp_path, capsys):
         capsys, "calibrate", str(workbook), "--out", str(tmp_path / "c.json"), "--trial", "TA"
     )
     assert code == 2 and "none of the trials" in err
+
+
+def test_exo_writes_the_figure_and_summary(tmp_path, capsys):
+    code, out, _ = call(
+        capsys,
+        "exo",
+        "--out",
+        str(tmp_path),
+        "--support",
+        "1.0",
+        "--fault",
+        "angle-nan@2.8",
+        "--json",
+    )
+    assert code in (0, None)
+    summary = json.loads(out)
+    assert summary == json.loads((tmp_path / "summary.json").read_text())
+    assert summary["method"] == "dfc" and summary["task"] == "step"
+    assert summary["safety_events"] == 1 and summary["events"][0]["sensor"] == "angle"
+    assert summary["peak_emg_torque_Nm"] < summary["unsupported"]["peak_emg_torque_Nm"]
+    assert (tmp_path / "fig5.png").stat().st_size > 20_000
+    table = np.loadtxt(tmp_path / "trajectories.csv", delimiter=",", skiprows=1)
+    assert table.shape == (3500, 20)

@@ -1,0 +1,75 @@
+"""``myodrive exo``: the knee orthosis experiment on the simulated wearer."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.console import Console
+
+from myodrive.errors import ParameterError
+
+console = Console(stderr=True)
+
+
+def _faults(specs: list[str]) -> tuple:  # type: ignore[type-arg]
+    from myodrive.exo.runner import Fault
+
+    faults = []
+    for spec in specs:
+        kind, _, start = spec.partition("@")
+        try:
+            faults.append(Fault(kind, float(start)))
+        except ValueError as exc:
+            raise ParameterError(f"--fault {spec!r}: expected KIND@SECONDS ({exc})") from exc
+    return tuple(faults)
+
+
+def exo(
+    out: Annotated[Path, typer.Option("--out", help="Folder for figures and summary.json.")],
+    method: Annotated[str, typer.Option(help="dfc (Direct Force Control).")] = "dfc",
+    support: Annotated[float, typer.Option(help="Support level S_ampl, 0-2.")] = 1.0,
+    task: Annotated[str, typer.Option(help="step (climb one step) or extension.")] = "step",
+    calibration: Annotated[
+        Path | None,
+        typer.Option(help="Myoprocessor calibration (JSON/TOML) with RF, VL, ST [mV]."),
+    ] = None,
+    seed: Annotated[int, typer.Option(help="Seed of EMG and sensor noise.")] = 0,
+    duration: Annotated[float, typer.Option(help="Simulated time [s].")] = 3.5,
+    fault: Annotated[
+        list[str] | None,
+        typer.Option(help="Inject a sensor fault KIND@SECONDS (force-nan, force-stale, ...)."),
+    ] = None,
+    as_json: Annotated[bool, typer.Option("--json", help="Print the summary as JSON.")] = False,
+) -> None:
+    """The exoskeleton paper's knee orthosis: the task at the given support under Direct
+    Force Control, beside the same task unsupported, on the simulated wearer and orthosis;
+    writes summary.json, trajectories.csv and fig5.png."""
+    from myodrive.exo.experiment import load_calibration, run_experiment
+
+    if task not in ("step", "extension"):
+        raise ParameterError(f"--task must be step or extension, got {task!r}")
+    calib = load_calibration(calibration) if calibration is not None else None
+    summary = run_experiment(
+        out,
+        method=method,
+        task=task,
+        support=support,
+        calibration=calib,
+        seed=seed,
+        duration_s=duration,
+        faults=_faults(fault or []),
+    )
+    if as_json:
+        print(json.dumps(summary))
+        return
+    console.print(
+        f"{task}, {method}, support {support:.2f}: peak EMG torque "
+        f"{summary['peak_emg_torque_Nm']:.1f} N m (unsupported "
+        f"{summary['unsupported']['peak_emg_torque_Nm']:.1f}), peak actuator torque "
+        f"{summary['peak_actuator_torque_Nm']:.1f} N m, knee rms error "
+        f"{summary['rms_tracking_error_deg']:.2f} deg, {summary['safety_events']} safety event(s)"
+    )
+    console.print(f"figure and summary.json in {out}")

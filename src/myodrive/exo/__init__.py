@@ -1,0 +1,1 @@
+"""The knee orthosis: a simulated wearer and orthosis under Direct Force Control."""

@@ -1,0 +1,138 @@
+"""The exoskeleton paper's experiment on the simulated orthosis: a task under Direct Force
+Control at a support level, beside the same task unsupported; summary and a figure like
+the paper's Fig. 5."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+
+from myodrive.errors import ParameterError
+from myodrive.exo.model import MUSCLES, Calibration
+from myodrive.exo.runner import Fault, Run, Setup, simulate
+from myodrive.myo.calibration import Myoprocessor
+
+METHODS = ("dfc",)
+
+
+def load_calibration(path: Path) -> Calibration:
+    """The controller's calibration from a myoprocessor file (``myodrive calibrate``) holding
+    RF, VL and ST; its s_max must be in mV of the orthosis's EMG."""
+    model = Myoprocessor.load(path)
+    missing = [m for m in MUSCLES if m not in model.muscles]
+    if missing:
+        raise ParameterError(
+            f"{path}: the orthosis needs muscles {list(MUSCLES)}; missing {missing}"
+        )
+    index = [model.muscles.index(m) for m in MUSCLES]
+    return Calibration(
+        A=tuple(float(model.A_[i]) for i in index),  # type: ignore[arg-type]
+        f_max_n=tuple(float(model.f_max_[i]) for i in index),  # type: ignore[arg-type]
+        s_max_mv=tuple(float(model.s_max_[i]) for i in index),  # type: ignore[arg-type]
+    )
+
+
+def metrics(run: Run) -> dict[str, float]:
+    """Peak EMG-derived and actuator torques [N m], the knee's rms deviation from the
+    wearer's intended motion [deg] and the actuator's rms deviation from the support
+    target [N m]."""
+    angle_error = run["knee_flexion_deg"] - run["intended_flexion_deg"]
+    torque_error = run["actuator_torque_nm"] - run["support_torque_nm"]
+    return {
+        "peak_emg_torque_Nm": float(np.max(run["emg_torque_nm"])),
+        "peak_muscle_torque_Nm": float(np.max(run["muscle_torque_nm"])),
+        "peak_actuator_torque_Nm": float(np.max(np.abs(run["actuator_torque_nm"]))),
+        "rms_tracking_error_deg": float(np.sqrt(np.mean(angle_error**2))),
+        "rms_support_error_Nm": float(np.sqrt(np.mean(torque_error**2))),
+        "peak_actuator_force_N": float(np.max(np.abs(run["actuator_force_n"]))),
+        "peak_motor_speed_m_per_s": float(np.max(np.abs(run["motor_speed_m_per_s"]))),
+    }
+
+
+def run_experiment(
+    out: Path,
+    *,
+    method: str = "dfc",
+    task: str = "step",
+    support: float = 1.0,
+    calibration: Calibration | None = None,
+    seed: int = 0,
+    duration_s: float = 3.5,
+    faults: tuple[Fault, ...] = (),
+) -> dict[str, Any]:
+    """Run the task at ``support`` and unsupported (same seed), write ``summary.json``,
+    ``trajectories.csv`` and ``fig5.png`` into ``out``; return the summary."""
+    if method not in METHODS:
+        raise ParameterError(
+            f"--method {method!r}: only {list(METHODS)} is available; the Dynamic Human Body "
+            "Model is not implemented yet"
+        )
+
+    def setup(level: float, injected: tuple[Fault, ...]) -> Setup:
+        return Setup(
+            task=task,
+            support=level,
+            calibration=calibration,
+            seed=seed,
+            duration_s=duration_s,
+            faults=injected,
+        )
+
+    supported = simulate(setup(support, faults))
+    baseline = simulate(setup(0.0, ()))
+    out.mkdir(parents=True, exist_ok=True)
+    summary: dict[str, Any] = {
+        "method": method,
+        "support": float(support),
+        "task": task,
+        **metrics(supported),
+        "safety_events": len(supported.events),
+        "events": supported.events,
+        "calibration": "given file" if calibration else "the wearer's true parameters",
+        "seed": seed,
+        "unsupported": metrics(baseline),
+    }
+    summary["emg_torque_reduction"] = 1.0 - (
+        summary["peak_emg_torque_Nm"] / summary["unsupported"]["peak_emg_torque_Nm"]
+    )
+    summary["knee_rms_difference_deg"] = float(
+        np.sqrt(np.mean((supported["knee_flexion_deg"] - baseline["knee_flexion_deg"]) ** 2))
+    )
+    (out / "summary.json").write_text(json.dumps(summary, indent=2))
+    names = list(supported.fields)
+    table = np.column_stack([supported[n] for n in names])
+    np.savetxt(out / "trajectories.csv", table, delimiter=",", header=",".join(names), comments="")
+    figure(baseline, supported, support, task, out / "fig5.png")
+    return summary
+
+
+def figure(baseline: Run, supported: Run, support: float, task: str, path: Path) -> Path:
+    """Knee angle (0 = straight, negative = flexion, as in the paper) and the EMG-derived
+    and actuator torques, unsupported above and supported below."""
+    fig, axes = plt.subplots(2, 1, figsize=(9, 7), sharex=True)
+    for ax, run, level in ((axes[0], baseline, 0.0), (axes[1], supported, support)):
+        t = run["time_s"]
+        ax.plot(t, -run["knee_flexion_deg"], color="black", label="knee angle")
+        ax.plot(t, -run["intended_flexion_deg"], color="grey", ls=":", label="intended")
+        ax.set_ylabel("knee angle [deg]")
+        right = ax.twinx()
+        right.plot(t, run["emg_torque_nm"], color="tab:red", label="torque from EMG")
+        right.plot(t, run["actuator_torque_nm"], color="tab:blue", label="actuator torque")
+        right.set_ylabel("torque [N m]")
+        ax.set_title(f"support {level:.1f}")
+        lines = ax.get_lines() + right.get_lines()
+        ax.legend(lines, [line.get_label() for line in lines], loc="center right", fontsize=8)
+        ax.grid(alpha=0.3)
+    axes[1].set_xlabel("time [s]")
+    fig.suptitle(f"{task} under Direct Force Control (simulated wearer and orthosis; like Fig. 5)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

@@ -1,0 +1,214 @@
+"""Typed parameters of the knee orthosis, the simulated wearer and the controllers, each
+with its unit and the source or reason for its value (Fleischer et al. 2006, the
+exoskeleton paper, unless another source is named)."""
+
+from __future__ import annotations
+
+import math
+
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+
+class _Params(BaseModel):
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+
+class OrthosisParams(_Params):
+    """The simulated orthosis: a linear actuator between thigh and shank cuffs."""
+
+    thigh_mount_m: float = Field(
+        0.20, gt=0, description="Thigh cuff attachment, distance from the knee along the thigh [m]."
+    )
+    shank_mount_m: float = Field(
+        0.20, gt=0, description="Shank cuff attachment, distance from the knee along the shank [m]."
+    )
+    mount_offset_m: float = Field(
+        -0.05,
+        lt=0,
+        description=(
+            "Offset of both attachments from the leg's axis [m], negative = posterior: the "
+            "actuator spans the back of the knee, so pushing extends it, with a moment arm "
+            "growing from 0.05 m straight to about 0.2 m at 110 deg flexion and never "
+            "crossing zero (assumed; an anterior mount's arm changes sign near 35 deg)."
+        ),
+    )
+    strap_stiffness_n_per_m: float = Field(
+        30_000.0,
+        gt=0,
+        description=(
+            "Series stiffness of cuffs, straps and soft tissue [N/m]: 1-2 mm per 50 N "
+            "(assumed; soft-tissue compliance dominates)."
+        ),
+    )
+    strap_damping_ns_per_m: float = Field(
+        300.0, ge=0, description="Series damping of cuffs and soft tissue [N s/m] (assumed)."
+    )
+    force_limit_n: float = Field(
+        800.0,
+        gt=0,
+        description=(
+            "Slip-clutch force [N]: the drive slips beyond it, so the actuator force never "
+            "exceeds it (a small ball-screw actuator's rating, assumed)."
+        ),
+    )
+    speed_limit_m_per_s: float = Field(
+        0.30, gt=0, description="Largest actuator speed [m/s] (a fast ball-screw drive, assumed)."
+    )
+    motor_lag_s: float = Field(
+        0.005, gt=0, description="Velocity servo's time constant [s] (motor and drive)."
+    )
+    encoder_step_m: float = Field(
+        2e-3 / 2048,
+        gt=0,
+        description="Actuator position per encoder tick [m]: 2 mm lead, 512-line encoder x 4.",
+    )
+    force_range_n: float = Field(
+        1000.0, gt=0, description="Load cell range +-[N], read by the 12-bit ADC."
+    )
+    force_noise_n: float = Field(1.0, ge=0, description="Load cell noise s.d. [N] (assumed).")
+    angle_range_deg: float = Field(
+        180.0, gt=0, description="Hall angle sensor span [deg] over the 12-bit ADC."
+    )
+    angle_noise_deg: float = Field(0.1, ge=0, description="Hall sensor noise s.d. [deg] (assumed).")
+    knee_min_deg: float = Field(
+        0.0, description="Orthosis stop at full extension [deg flexion]: no hyperextension."
+    )
+    knee_max_deg: float = Field(110.0, gt=0, description="Orthosis stop in flexion [deg].")
+
+    @model_validator(mode="after")
+    def _ordered(self) -> OrthosisParams:
+        if self.knee_max_deg <= self.knee_min_deg:
+            raise ValueError("knee_max_deg must exceed knee_min_deg")
+        return self
+
+    def length_m(self, flexion_rad: float) -> float:
+        """Distance between the two attachments [m] at knee flexion [rad]."""
+        a, b, d = self.thigh_mount_m, self.shank_mount_m, self.mount_offset_m
+        # thigh point (d, a); shank point (d, -b) turned by -flexion about the knee
+        c, s = math.cos(flexion_rad), math.sin(flexion_rad)
+        x, y = d * c - b * s, -d * s - b * c
+        return math.hypot(d - x, a - y)
+
+
+class WearerParams(_Params):
+    """The simulated wearer: body, knee muscles (hidden from the controller) and the
+    neuromotor model that turns an intended motion into EMG."""
+
+    body_mass_kg: float = Field(75.0, ge=20, le=250, description="Body mass [kg].")
+    height_m: float = Field(1.75, ge=1.0, le=2.3, description="Height [m].")
+    knee_damping_nms: float = Field(
+        1.0, ge=0, description="Passive knee damping [N m s/rad] (tissue viscosity; assumed)."
+    )
+    step_height_m: float = Field(0.17, gt=0, le=0.3, description="Step height [m] (a stair).")
+    trailing_support: float = Field(
+        0.5,
+        ge=0,
+        le=1,
+        description="Share of body weight on the trailing leg (on the floor) at the start.",
+    )
+    push_off_s: float = Field(
+        0.8, gt=0, description="Time over which the trailing leg's support fades [s]."
+    )
+    knee_share: float = Field(
+        0.5,
+        gt=0,
+        le=1,
+        description=(
+            "Share of the body weight's moment about the knee that the knee extensors bear; "
+            "trunk lean and the hip extensors take the rest. 0.5 gives a peak extension "
+            "moment of about 1 N m/kg, as measured in stair ascent (Riener et al. 2002, "
+            "Gait Posture 15:32-44)."
+        ),
+    )
+    motion_s: float = Field(
+        2.0, gt=0, description="Duration of the intended motion [s] (minimum jerk)."
+    )
+    onset_s: float = Field(0.5, ge=0, description="Quiet time before the motion [s].")
+    # muscles: rectus femoris, vastus lateralis, semitendinosus (the paper's three)
+    true_curvature: tuple[float, float, float] = Field(
+        (-1.5, -2.0, -1.0),
+        description=("True EMG-to-force curvature A_n of RF, VL, ST (hidden from the controller)."),
+    )
+    true_f_max_n: tuple[float, float, float] = Field(
+        (1500.0, 2500.0, 1200.0),
+        description=(
+            "True maximum forces [N] of RF, VL, ST at s_max, of the order of the muscles' "
+            "physiological cross-sections x 30 N/cm^2 (hidden from the controller)."
+        ),
+    )
+    s_max_mv: tuple[float, float, float] = Field(
+        (0.6, 0.8, 0.5), description="Envelope at maximum voluntary contraction [mV]."
+    )
+    extension_share: tuple[float, float] = Field(
+        (0.35, 0.65), description="How the CNS shares extension torque between RF and VL."
+    )
+    co_contraction: float = Field(
+        0.03, ge=0, le=0.3, description="Baseline drive of every muscle [fraction of s_max]."
+    )
+    activation_s: float = Field(
+        0.04, gt=0, description="Excitation-to-activation time constant [s] (EMG leads force)."
+    )
+    feedback_stiffness_nm_per_rad: float = Field(
+        400.0,
+        ge=0,
+        description=(
+            "CNS feedback on the angle error [N m/rad]: reflexes and voluntary correction, "
+            "of the order of the knee's stiffness in stance (assumed)."
+        ),
+    )
+    feedback_damping_nms: float = Field(
+        60.0, ge=0, description="CNS feedback on the speed error [N m s/rad] (assumed)."
+    )
+    adaptation: float = Field(
+        0.9,
+        ge=0,
+        le=1,
+        description=(
+            "How much of the assistance the wearer, once aware of it, leaves to the orthosis: "
+            "the drive drops by this share of the perceived actuator torque."
+        ),
+    )
+    perception_s: float = Field(
+        0.25,
+        gt=0,
+        description=(
+            "Time constant with which the wearer becomes aware of the assistance [s]: the "
+            "paper's subject reduced activation only when the support was recognised."
+        ),
+    )
+    emg_noise_mv: float = Field(0.005, ge=0, description="Electrode noise s.d. [mV].")
+
+
+class ControlParams(_Params):
+    """Direct Force Control and the safety layer."""
+
+    support: float = Field(1.0, ge=0, le=2, description="S_ampl: T_supp = S_ampl x T_knee.")
+    torque_loop_s: float = Field(
+        0.02,
+        gt=0,
+        description=(
+            "Time constant of the torque loop [s]: the P controller commands the actuator "
+            "speed -E / (r k tau) from the torque error E [N m], r the moment arm and k the "
+            "strap stiffness, so that the actuator torque follows T_supp in about tau."
+        ),
+    )
+    speed_filter_s: float = Field(
+        0.01,
+        gt=0,
+        description=(
+            "Time constant of the low-pass on the knee speed from the Hall sensor [s]; the "
+            "actuator is fed forward the speed at which its attachments move with the knee."
+        ),
+    )
+    fault_ramp_s: float = Field(
+        0.1, gt=0, description="Support ramps to zero over this time after a fault [s]."
+    )
+    stale_s: float = Field(
+        0.005,
+        gt=0,
+        description="A sensor whose reading has not updated for this long is stale [s].",
+    )
+    rate_hz: float = Field(1000.0, gt=0, description="Both loops' rate [Hz] (the paper: 1 kHz).")
+    substeps: int = Field(
+        5, ge=1, le=50, description="Physics steps per control tick (5 kHz physics)."
+    )

@@ -1,0 +1,194 @@
+"""The knee orthosis system: its physics against closed forms, the runners against each
+other, the paper's experiment, and the safety layer."""
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from myodrive.errors import ParameterError
+from myodrive.exo import laws, layout
+from myodrive.exo.experiment import run_experiment
+from myodrive.exo.model import initial_state, muscle_arms
+from myodrive.exo.params import ControlParams, OrthosisParams, WearerParams
+from myodrive.exo.runner import Fault, Setup, Stream, simulate
+
+
+def test_minimum_jerk_reaches_its_end_at_rest_with_its_closed_form_peak_speed():
+    onset, duration, start, end = 0.5, 2.0, 1.2, 0.1
+    assert laws.min_jerk(0.0, onset, duration, start, end) == (start, 0.0, 0.0)
+    assert laws.min_jerk(9.0, onset, duration, start, end) == pytest.approx((end, 0.0, 0.0))
+    angle, speed, accel = laws.min_jerk(onset + duration / 2, onset, duration, start, end)
+    assert angle == pytest.approx((start + end) / 2)
+    assert speed == pytest.approx(1.875 * (end - start) / duration)  # 15/8 of the mean speed
+    assert accel == pytest.approx(0.0, abs=1e-12)
+
+
+@pytest.mark.parametrize("a", [-3.0, -1e-8, 0.0, 2.0])
+def test_inverse_force_inverts_the_emg_to_force_curve(a):
+    for x in np.linspace(0.0, 1.0, 11):
+        f = laws.force(0.5 * x, 0.5, a, 1200.0)
+        assert laws.inverse_force(f, a, 1200.0) == pytest.approx(x, abs=1e-9)
+    assert laws.force(0.5, 0.5, a, 1200.0) == pytest.approx(1200.0)
+
+
+def test_actuator_moment_arm_is_the_length_derivative_and_never_vanishes():
+    orthosis = OrthosisParams()
+    p = Setup(orthosis=orthosis).packed()
+    angles = np.radians(np.linspace(orthosis.knee_min_deg, orthosis.knee_max_deg, 23))
+    arms = np.array([laws.moment_arm(p, a) for a in angles])
+    lengths = np.array([orthosis.length_m(a) for a in angles])
+    np.testing.assert_allclose(arms[1:-1], np.gradient(lengths, angles)[1:-1], rtol=2e-2)
+    assert np.all(arms < -0.04)  # posterior: pushing extends the knee, arm >= 4 cm
+    assert arms[0] == pytest.approx(orthosis.mount_offset_m, rel=1e-6)  # straight knee
+
+
+@pytest.mark.parametrize("task", ["extension", "step"])
+def test_knee_dynamics_conserve_energy_without_input(task):
+    """M th'' + bias = gravity with no torque and no damping: kinetic plus potential energy
+    (potential from integrating the gravity term) stays constant under RK4."""
+    p = Setup(task=task).packed()
+    p[layout.P_ONSET] = -10.0  # the trailing leg's support already gone: a constant load
+
+    def accel(theta, omega):
+        inertia, bias, gravity, _ = laws.task_terms(p, theta, omega, 0.0)
+        return (gravity - bias) / inertia
+
+    def energy(theta, omega):
+        inertia = laws.task_terms(p, theta, omega, 0.0)[0]
+        grid = np.linspace(0.3, theta, 2001)
+        work = np.trapezoid([laws.task_terms(p, g, 0.0, 0.0)[2] for g in grid], grid)
+        return 0.5 * inertia * omega**2 - work
+
+    theta, omega, dt = 0.6, 0.0, 1e-4
+    start = energy(theta, omega)
+    for _ in range(3000):
+        k1 = (omega, accel(theta, omega))
+        k2 = (omega + dt / 2 * k1[1], accel(theta + dt / 2 * k1[0], omega + dt / 2 * k1[1]))
+        k3 = (omega + dt / 2 * k2[1], accel(theta + dt / 2 * k2[0], omega + dt / 2 * k2[1]))
+        k4 = (omega + dt * k3[1], accel(theta + dt * k3[0], omega + dt * k3[1]))
+        theta += dt / 6 * (k1[0] + 2 * k2[0] + 2 * k3[0] + k4[0])
+        omega += dt / 6 * (k1[1] + 2 * k2[1] + 2 * k3[1] + k4[1])
+    assert abs(theta - 0.6) > 0.05  # it moved
+    assert energy(theta, omega) == pytest.approx(start, abs=1e-4 * abs(start) + 1e-6)
+
+
+def test_initial_state_is_at_rest_and_the_envelopes_are_settled():
+    setup = Setup(task="step", support=1.0)
+    p = setup.packed()
+    x = initial_state(p, setup.orthosis, muscle_arms())
+    b0, b1, _, a1, _ = p[layout.P_SOS : layout.P_SOS + 5]
+    for n in range(3):  # a constant input leaves a settled filter unchanged
+        z1, z2 = x[layout.X_ENV + 2 * n], x[layout.X_ENV + 2 * n + 1]
+        level = z1 / (1 - b0)
+        assert b0 * level + z1 == pytest.approx(level)
+        assert b1 * level - a1 * level + z2 == pytest.approx(z1)
+
+
+def test_streaming_runner_equals_the_batch_run():
+    setup = Setup(task="step", support=1.0, faults=(Fault("angle-stale", 1.2),))
+    batch = simulate(setup)
+    stream = Stream(setup)
+    rows = np.array([stream.step() for _ in range(setup.n_ticks)])
+    for i, name in enumerate(layout.FIELDS):
+        np.testing.assert_array_equal(rows[:, i], batch[name], err_msg=name)
+    assert stream.events == batch.events
+    with pytest.raises(ParameterError):
+        stream.step()
+
+
+@pytest.fixture(scope="module")
+def step_experiment(tmp_path_factory):
+    return run_experiment(tmp_path_factory.mktemp("exo"), task="step", support=1.0)
+
+
+def test_support_lowers_the_emg_torque_and_keeps_the_motion(step_experiment):
+    """The paper's Fig. 5: with support 1.0 the EMG-derived knee torque is clearly lower,
+    the knee trajectories alike, the actuator following the muscles' torque; without
+    support the orthosis evades (small actuator torque)."""
+    s = step_experiment
+    assert s["emg_torque_reduction"] > 0.3
+    assert s["knee_rms_difference_deg"] < 5.0
+    assert s["rms_tracking_error_deg"] < 3.0 and s["unsupported"]["rms_tracking_error_deg"] < 3.0
+    assert s["peak_actuator_torque_Nm"] > 0.6 * s["peak_emg_torque_Nm"]
+    assert (
+        s["unsupported"]["peak_actuator_torque_Nm"] < 0.25 * s["unsupported"]["peak_emg_torque_Nm"]
+    )
+    assert s["safety_events"] == 0
+
+
+def test_the_summary_holds_the_documented_keys(step_experiment):
+    for key, kind in {
+        "method": str,
+        "support": float,
+        "task": str,
+        "peak_emg_torque_Nm": float,
+        "peak_actuator_torque_Nm": float,
+        "rms_tracking_error_deg": float,
+        "safety_events": int,
+    }.items():
+        assert isinstance(step_experiment[key], kind), key
+
+
+@pytest.mark.parametrize("kind", ["force-nan", "force-stale", "angle-nan", "angle-stale"])
+def test_a_failed_sensor_ramps_the_support_to_zero_and_is_logged(kind):
+    control = ControlParams()
+    setup = Setup(task="step", support=1.0, faults=(Fault(kind, 1.0),))
+    run = simulate(setup)
+    sensor, _, how = kind.partition("-")
+    assert len(run.events) == 1
+    event = run.events[0]
+    assert (event["sensor"], event["kind"]) == (sensor, how)
+    delay = control.stale_s + 1.5e-3 if how == "stale" else 1.5e-3
+    assert 1.0 <= float(event["time_s"]) <= 1.0 + delay
+    t, support = run["time_s"], run["support"]
+    assert np.all(support[t < 1.0] == 1.0)
+    assert np.all(support[t >= float(event["time_s"]) + control.fault_ramp_s] == 0.0)
+    ramp = (t > float(event["time_s"])) & (t < float(event["time_s"]) + control.fault_ramp_s)
+    assert np.all(np.diff(support[ramp]) < 0)  # falls steadily, never jumps
+    speed = run["motor_speed_m_per_s"][t > float(event["time_s"]) + control.fault_ramp_s + 0.05]
+    assert np.abs(speed).max() < 1e-3  # motor stopped
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    levels=st.lists(st.floats(0.0, 5.0), min_size=3 * 8, max_size=3 * 8),
+    task=st.sampled_from(["step", "extension"]),
+    support=st.floats(0.0, 2.0),
+)
+def test_limits_hold_for_any_emg(levels, task, support):
+    """Whatever EMG the controller reads (bursts up to the ADC's 5 mV), the actuator's force
+    and speed and the knee's range stay within their limits."""
+    orthosis = OrthosisParams()
+    n = 2000
+    rng = np.random.default_rng(len(levels))
+    envelope = np.repeat(np.asarray(levels).reshape(3, 8), n // 8, axis=1)
+    emg = np.clip(envelope * rng.standard_normal((3, n)), -5.0, 5.0)
+    run = simulate(Setup(task=task, support=support, duration_s=n / 1000, controller_emg_mv=emg))
+    assert np.abs(run["actuator_force_n"]).max() <= orthosis.force_limit_n + 1e-9
+    assert np.abs(run["motor_speed_m_per_s"]).max() <= orthosis.speed_limit_m_per_s + 1e-12
+    knee = run["knee_flexion_deg"]
+    assert knee.min() >= orthosis.knee_min_deg - 1e-9 and knee.max() <= orthosis.knee_max_deg + 1e-9
+    assert np.all(np.isfinite(knee))
+
+
+def test_bad_setups_are_refused():
+    with pytest.raises(ParameterError):
+        Setup(duration_s=0.0)
+    with pytest.raises(ParameterError):
+        Fault("force-broken", 1.0)
+    with pytest.raises(ParameterError):
+        Setup(task="run").packed()
+    with pytest.raises(ParameterError):
+        Setup(controller_emg_mv=np.zeros((3, 5))).emg_override()
+    with pytest.raises(ValueError, match="knee_max_deg"):
+        OrthosisParams(knee_min_deg=50, knee_max_deg=40)
+    with pytest.raises(ParameterError):
+        Setup(support=5.0)
+    with pytest.raises(ValueError, match="body_mass_kg"):
+        WearerParams(body_mass_kg=-3)
+    with pytest.raises(ParameterError):
+        run_experiment(__import__("pathlib").Path("/tmp"), method="dhbm")
+    assert math.isfinite(simulate(Setup(duration_s=0.05))["knee_flexion_deg"][-1])
