@@ -100,6 +100,7 @@ def test_plot_writes_a_png(tmp_path, capsys):
         (["exo", "--out", "o", "--task", "run"], "--task must be step or extension"),
         (["exo", "--out", "o", "--fault", "force-nan@soon"], "KIND@SECONDS"),
         (["exo", "--out", "o", "--calibration", "nope.json"], "no such calibration file"),
+        (["dhbm-validate", "nowhere"], "nowhere: no such folder"),
     ],
 )
 def test_user_errors_are_one_line_and_exit_2(tmp_path, capsys, monkeypatch, argv, needle):
@@ -234,3 +235,12 @@ def test_exo_writes_the_figure_and_summary(tmp_path, capsys):
     assert (tmp_path / "fig5.png").stat().st_size > 20_000
     table = np.loadtxt(tmp_path / "trajectories.csv", delimiter=",", skiprows=1)
     assert table.shape == (3500, 20)
+
+
+def test_dhbm_validate_on_the_real_trials(tmp_path, capsys):
+    folder = data_path("uci_lower_limb")
+    code, _, _ = call(capsys, "dhbm-validate", str(folder), "--out", str(tmp_path / "d.json"))
+    assert code in (0, None)
+    results = json.loads((tmp_path / "d.json").read_text())
+    assert len(results) == 7  # 8 sen files, 1Nsen and 2Nsen the same recording
+    assert all("error" not in r for r in results)

@@ -192,3 +192,36 @@ def test_bad_setups_are_refused():
     with pytest.raises(ParameterError):
         run_experiment(__import__("pathlib").Path("/tmp"), method="dhbm")
     assert math.isfinite(simulate(Setup(duration_s=0.05))["knee_flexion_deg"][-1])
+
+
+def test_open_chain_forward_and_inverse_dynamics_agree():
+    from myodrive.exo.dhbm import OpenChain
+
+    body = OpenChain.of()
+    theta, omega, alpha = 1.0, -0.5, 3.0
+    torque = float(body.inverse(theta, omega, alpha))
+    h = 1e-3
+    after, speed = body.forward(theta, omega, torque, h, dt=h / 10)
+    assert after == pytest.approx(theta + omega * h + 0.5 * alpha * h * h, abs=1e-8)
+    assert speed == pytest.approx(omega + alpha * h, abs=1e-5)
+    # without damping or torque, the pendulum keeps its energy
+    free = OpenChain(body.mass_kg, body.com_m, body.inertia_kgm2, damping_nms=0.0)
+
+    def energy(th, om):
+        return 0.5 * free.inertia_kgm2 * om**2 - free.mass_kg * 9.80665 * free.com_m * np.sin(th)
+
+    th, om = free.forward(0.3, 0.0, 0.0, 1.5)
+    assert energy(th, om) == pytest.approx(energy(0.3, 0.0), abs=1e-6)
+
+
+def test_dhbm_on_a_real_sitting_extension_trial():
+    from myodrive.exo.realdata import evaluate_file
+    from tests.conftest import data_path
+
+    result = evaluate_file(data_path("uci_lower_limb", "N_TXT", "1Nsen.txt"))
+    assert result["repetitions"] == 4 and result["calibration_repetitions"] == 2
+    assert result["torque_r2_test"] > 0.5  # the myoprocessor explains the held-out torque
+    step = result["20ms"]
+    assert step["dhbm"]["rmse_deg"] < 0.5 * step["hold"]["rmse_deg"]
+    assert step["dhbm"]["r2_change"] > 0.9
+    assert set(result["100ms"]) == {"dhbm", "hold", "constant_speed"}

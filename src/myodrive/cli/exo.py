@@ -73,3 +73,43 @@ def exo(
         f"{summary['rms_tracking_error_deg']:.2f} deg, {summary['safety_events']} safety event(s)"
     )
     console.print(f"figure and summary.json in {out}")
+
+
+def dhbm_validate(
+    folder: Annotated[Path, typer.Argument(help="The UCI lower-limb data folder.")],
+    out: Annotated[Path | None, typer.Option("--out", help="Write the results as JSON.")] = None,
+) -> None:
+    """The Dynamic Human Body Model on the UCI sitting leg-extension trials: calibrate on
+    the first half of each file's repetitions, predict the knee angle 20 and 100 ms ahead
+    on the rest; RMSE and R^2 against holding the angle and constant-speed extrapolation."""
+    from rich.table import Table
+
+    from myodrive.exo.realdata import evaluate_folder
+
+    if not folder.is_dir():
+        raise FileNotFoundError(f"{folder}: no such folder")
+    results = evaluate_folder(folder)
+    if not results:
+        raise ParameterError(f"{folder}: no *sen.txt files")
+    table = Table(
+        "file", "horizon", "DHBM rmse [deg]", "hold", "constant speed", "DHBM R^2 of change"
+    )
+    for r in results:
+        if "error" in r:
+            table.add_row(r["file"], "-", r["error"], "", "", "")
+            continue
+        for horizon in ("20ms", "100ms"):
+            h = r[horizon]
+            table.add_row(
+                r["file"],
+                horizon,
+                f"{h['dhbm']['rmse_deg']:.2f}",
+                f"{h['hold']['rmse_deg']:.2f}",
+                f"{h['constant_speed']['rmse_deg']:.2f}",
+                f"{h['dhbm']['r2_change']:.2f}",
+            )
+    Console().print(table)
+    if out is not None:
+        out.parent.mkdir(parents=True, exist_ok=True)
+        out.write_text(json.dumps(results, indent=2))
+        console.print(f"wrote {out}")

@@ -1,5 +1,5 @@
 """``myodrive`` commands: info, convert, preprocess, plot, demo, simulate, fit, report,
-serve, calibrate, predict, exo.
+serve, calibrate, predict, exo, dhbm-validate.
 
 A user error (missing or unreadable file, malformed content, unknown format, bad
 option) prints one line naming the file and the problem and exits with code 2;
@@ -142,7 +142,7 @@ def plot(
     console.print(f"wrote {out}")
 
 
-from myodrive.cli.exo import exo  # noqa: E402
+from myodrive.cli.exo import dhbm_validate, exo  # noqa: E402
 from myodrive.cli.fitting import fit, report, serve  # noqa: E402
 from myodrive.cli.insect import demo, simulate  # noqa: E402
 from myodrive.cli.myo import calibrate, predict  # noqa: E402
@@ -155,6 +155,7 @@ app.command()(serve)
 app.command()(calibrate)
 app.command()(predict)
 app.command()(exo)
+app.command(name="dhbm-validate")(dhbm_validate)
 
 
 def _fail(message: str) -> None:
