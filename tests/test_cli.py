@@ -234,7 +234,7 @@ def test_exo_writes_the_figure_and_summary(tmp_path, capsys):
     assert summary["peak_emg_torque_Nm"] < summary["unsupported"]["peak_emg_torque_Nm"]
     assert (tmp_path / "fig5.png").stat().st_size > 20_000
     table = np.loadtxt(tmp_path / "trajectories.csv", delimiter=",", skiprows=1)
-    assert table.shape == (3500, 20)
+    assert table.shape == (3500, 21)
 
 
 def test_dhbm_validate_on_the_real_trials(tmp_path, capsys):

@@ -157,8 +157,9 @@ def test_a_failed_sensor_ramps_the_support_to_zero_and_is_logged(kind):
     levels=st.lists(st.floats(0.0, 5.0), min_size=3 * 8, max_size=3 * 8),
     task=st.sampled_from(["step", "extension"]),
     support=st.floats(0.0, 2.0),
+    method=st.sampled_from(["dfc", "dhbm"]),
 )
-def test_limits_hold_for_any_emg(levels, task, support):
+def test_limits_hold_for_any_emg(levels, task, support, method):
     """Whatever EMG the controller reads (bursts up to the ADC's 5 mV), the actuator's force
     and speed and the knee's range stay within their limits."""
     orthosis = OrthosisParams()
@@ -166,7 +167,9 @@ def test_limits_hold_for_any_emg(levels, task, support):
     rng = np.random.default_rng(len(levels))
     envelope = np.repeat(np.asarray(levels).reshape(3, 8), n // 8, axis=1)
     emg = np.clip(envelope * rng.standard_normal((3, n)), -5.0, 5.0)
-    run = simulate(Setup(task=task, support=support, duration_s=n / 1000, controller_emg_mv=emg))
+    run = simulate(
+        Setup(task=task, support=support, method=method, duration_s=n / 1000, controller_emg_mv=emg)
+    )
     assert np.abs(run["actuator_force_n"]).max() <= orthosis.force_limit_n + 1e-9
     assert np.abs(run["motor_speed_m_per_s"]).max() <= orthosis.speed_limit_m_per_s + 1e-12
     knee = run["knee_flexion_deg"]
@@ -190,7 +193,7 @@ def test_bad_setups_are_refused():
     with pytest.raises(ValueError, match="body_mass_kg"):
         WearerParams(body_mass_kg=-3)
     with pytest.raises(ParameterError):
-        run_experiment(__import__("pathlib").Path("/tmp"), method="dhbm")
+        run_experiment(__import__("pathlib").Path("/tmp"), method="magic")
     assert math.isfinite(simulate(Setup(duration_s=0.05))["knee_flexion_deg"][-1])
 
 
@@ -225,3 +228,26 @@ def test_dhbm_on_a_real_sitting_extension_trial():
     assert step["dhbm"]["rmse_deg"] < 0.5 * step["hold"]["rmse_deg"]
     assert step["dhbm"]["r2_change"] > 0.9
     assert set(result["100ms"]) == {"dhbm", "hold", "constant_speed"}
+
+
+def test_dhbm_step_is_the_open_chain_model_and_runs_at_100_hz():
+    from myodrive.exo import kernel
+    from myodrive.exo.dhbm import OpenChain
+
+    setup = Setup(task="extension", method="dhbm")
+    p = setup.packed()
+    assert p[layout.P_HIGH_EVERY] == 10 and p[layout.P_HORIZON] == 0.02
+    body = OpenChain.of()
+    for theta, omega, torque in ((1.2, 0.0, 5.0), (0.6, -1.0, 12.0), (0.3, 0.5, -2.0)):
+        expected = body.forward(theta, omega, torque, 0.02)[0]
+        assert kernel.dhbm_target(p, theta, omega, torque) == pytest.approx(expected, abs=1e-12)
+    run = simulate(setup)
+    target = run["target_flexion_deg"]
+    changes = np.flatnonzero(np.diff(target) != 0) + 1
+    assert changes.size > 100 and np.all(changes % 10 == 0)  # new targets only every 10 ms
+    assert np.sqrt(np.mean((run["knee_flexion_deg"] - target) ** 2)) < 1.5
+    assert np.sqrt(np.mean((run["knee_flexion_deg"] - run["intended_flexion_deg"]) ** 2)) < 3.0
+    with pytest.raises(ParameterError, match="whole ticks"):
+        Setup(control=ControlParams(dhbm_period_s="0.0105"), method="dhbm").packed()
+    with pytest.raises(ParameterError, match="unknown method"):
+        Setup(method="magic").packed()

@@ -157,3 +157,15 @@ def test_controller_is_one_way():
     above = stream.step(1.5 * gauge / k_in, 0.0)
     expected = min(max(k_c * (k_in * 1.5 * gauge / k_in - stream.state[at(X_PM, 0)]), 0.0), 1.0)
     assert above.duty[0] == pytest.approx(expected, abs=0.05) and above.duty[0] > 0
+
+
+def test_the_rates_come_from_one_exact_schedule():
+    """Physics step, control tick and PWM period as whole physics steps: 10 ticks per
+    period whatever the step, the period's phase exact after any number of ticks."""
+    for substeps in (2, 3, 7):
+        schedule = RobotParams(substeps=substeps).schedule()
+        assert schedule.ratio("control") == substeps
+        assert schedule.ratio("pwm") == 10 * substeps
+        assert schedule.due(10**9 * 10 * substeps) == ["physics", "control", "pwm"]
+    p = plant()
+    assert p.settings[6] == 10 * CLAMPED.substeps

@@ -29,7 +29,9 @@ def _faults(specs: list[str]) -> tuple:  # type: ignore[type-arg]
 
 def exo(
     out: Annotated[Path, typer.Option("--out", help="Folder for figures and summary.json.")],
-    method: Annotated[str, typer.Option(help="dfc (Direct Force Control).")] = "dfc",
+    method: Annotated[
+        str, typer.Option(help="dfc (Direct Force Control) or dhbm (Dynamic Human Body Model).")
+    ] = "dfc",
     support: Annotated[float, typer.Option(help="Support level S_ampl, 0-2.")] = 1.0,
     task: Annotated[str, typer.Option(help="step (climb one step) or extension.")] = "step",
     calibration: Annotated[
@@ -45,8 +47,8 @@ def exo(
     as_json: Annotated[bool, typer.Option("--json", help="Print the summary as JSON.")] = False,
 ) -> None:
     """The exoskeleton paper's knee orthosis: the task at the given support under Direct
-    Force Control, beside the same task unsupported, on the simulated wearer and orthosis;
-    writes summary.json, trajectories.csv and fig5.png."""
+    Force Control or the Dynamic Human Body Model, beside the same task unsupported, on the
+    simulated wearer and orthosis; writes summary.json, trajectories.csv and fig5.png."""
     from myodrive.exo.experiment import load_calibration, run_experiment
 
     if task not in ("step", "extension"):

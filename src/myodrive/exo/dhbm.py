@@ -13,13 +13,13 @@ to handle. Segment parameters come from Winter's table (:mod:`myodrive.leg.anthr
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike
 
 from myodrive.errors import LengthMismatchError, NonFiniteDataError, ParameterError
+from myodrive.exo import laws, layout
 from myodrive.exo.model import task_geometry
 from myodrive.exo.params import WearerParams
 from myodrive.recording import FloatArray
@@ -56,27 +56,24 @@ class OpenChain:
             self.gravity_nm(theta) - self.inertia_kgm2 * alpha - self.damping_nms * omega
         )
 
+    def packed(self) -> FloatArray:
+        """The model as the orthosis kernel's packed constants (extension task)."""
+        p = np.zeros(layout.N_P)
+        p[layout.P_TASK] = layout.TASK_EXTENSION
+        p[layout.P_MASS], p[layout.P_COM] = self.mass_kg, self.com_m
+        p[layout.P_INERTIA], p[layout.P_DAMP] = self.inertia_kgm2, self.damping_nms
+        return p
+
     def forward(
         self, flexion: float, speed: float, torque_nm: float, duration_s: float, dt: float = 1e-3
     ) -> tuple[float, float]:
         """Flexion [rad] and speed [rad/s] after ``duration_s`` under a constant extension
-        torque (RK4 in steps of ``dt``; no joint limits: a prediction, not the leg)."""
-        steps = max(1, round(duration_s / dt))
-        h = duration_s / steps
-
-        def accel(theta: float, omega: float) -> float:
-            gravity = self.mass_kg * G_MS2 * self.com_m * math.cos(theta)
-            return (gravity - torque_nm - self.damping_nms * omega) / self.inertia_kgm2
-
-        theta, omega = float(flexion), float(speed)
-        for _ in range(steps):
-            k1 = (omega, accel(theta, omega))
-            k2 = (omega + h / 2 * k1[1], accel(theta + h / 2 * k1[0], omega + h / 2 * k1[1]))
-            k3 = (omega + h / 2 * k2[1], accel(theta + h / 2 * k2[0], omega + h / 2 * k2[1]))
-            k4 = (omega + h * k3[1], accel(theta + h * k3[0], omega + h * k3[1]))
-            theta += h / 6 * (k1[0] + 2 * k2[0] + 2 * k3[0] + k4[0])
-            omega += h / 6 * (k1[1] + 2 * k2[1] + 2 * k3[1] + k4[1])
-        return theta, omega
+        torque (RK4 in steps of at most ``dt``; no joint limits: a prediction, not the
+        leg). The same law the orthosis controller runs (:func:`laws.simulate_knee`)."""
+        theta, omega = laws.simulate_knee(
+            self.packed(), float(flexion), float(speed), float(torque_nm), duration_s, 0.0, dt
+        )
+        return float(theta), float(omega)
 
 
 def predict_steps(

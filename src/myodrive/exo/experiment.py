@@ -19,7 +19,7 @@ from myodrive.exo.model import MUSCLES, Calibration
 from myodrive.exo.runner import Fault, Run, Setup, simulate
 from myodrive.myo.calibration import Myoprocessor
 
-METHODS = ("dfc",)
+METHODS = ("dfc", "dhbm")
 
 
 def load_calibration(path: Path) -> Calibration:
@@ -41,9 +41,10 @@ def load_calibration(path: Path) -> Calibration:
 
 def metrics(run: Run) -> dict[str, float]:
     """Peak EMG-derived and actuator torques [N m], the knee's rms deviation from the
-    wearer's intended motion [deg] and the actuator's rms deviation from the support
-    target [N m]."""
+    wearer's intended motion [deg], the actuator's rms deviation from the support target
+    [N m] (DFC) and the knee's from the body model's target [deg] (DHBM)."""
     angle_error = run["knee_flexion_deg"] - run["intended_flexion_deg"]
+    target_error = run["knee_flexion_deg"] - run["target_flexion_deg"]
     torque_error = run["actuator_torque_nm"] - run["support_torque_nm"]
     return {
         "peak_emg_torque_Nm": float(np.max(run["emg_torque_nm"])),
@@ -51,6 +52,7 @@ def metrics(run: Run) -> dict[str, float]:
         "peak_actuator_torque_Nm": float(np.max(np.abs(run["actuator_torque_nm"]))),
         "rms_tracking_error_deg": float(np.sqrt(np.mean(angle_error**2))),
         "rms_support_error_Nm": float(np.sqrt(np.mean(torque_error**2))),
+        "rms_target_error_deg": float(np.sqrt(np.mean(target_error**2))),
         "peak_actuator_force_N": float(np.max(np.abs(run["actuator_force_n"]))),
         "peak_motor_speed_m_per_s": float(np.max(np.abs(run["motor_speed_m_per_s"]))),
     }
@@ -70,14 +72,12 @@ def run_experiment(
     """Run the task at ``support`` and unsupported (same seed), write ``summary.json``,
     ``trajectories.csv`` and ``fig5.png`` into ``out``; return the summary."""
     if method not in METHODS:
-        raise ParameterError(
-            f"--method {method!r}: only {list(METHODS)} is available; the Dynamic Human Body "
-            "Model is not implemented yet"
-        )
+        raise ParameterError(f"--method {method!r}: choose one of {list(METHODS)}")
 
     def setup(level: float, injected: tuple[Fault, ...]) -> Setup:
         return Setup(
             task=task,
+            method=method,
             support=level,
             calibration=calibration,
             seed=seed,
@@ -121,6 +121,8 @@ def figure(baseline: Run, supported: Run, support: float, task: str, path: Path)
         t = run["time_s"]
         ax.plot(t, -run["knee_flexion_deg"], color="black", label="knee angle")
         ax.plot(t, -run["intended_flexion_deg"], color="grey", ls=":", label="intended")
+        if run.method == "dhbm":
+            ax.plot(t, -run["target_flexion_deg"], color="tab:green", lw=0.8, label="DHBM target")
         ax.set_ylabel("knee angle [deg]")
         right = ax.twinx()
         right.plot(t, run["emg_torque_nm"], color="tab:red", label="torque from EMG")
@@ -131,7 +133,8 @@ def figure(baseline: Run, supported: Run, support: float, task: str, path: Path)
         ax.legend(lines, [line.get_label() for line in lines], loc="center right", fontsize=8)
         ax.grid(alpha=0.3)
     axes[1].set_xlabel("time [s]")
-    fig.suptitle(f"{task} under Direct Force Control (simulated wearer and orthosis; like Fig. 5)")
+    name = "Direct Force Control" if supported.method == "dfc" else "the Dynamic Human Body Model"
+    fig.suptitle(f"{task} under {name} (simulated wearer and orthosis; like Fig. 5)")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)

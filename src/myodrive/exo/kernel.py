@@ -29,29 +29,37 @@ from myodrive.exo.laws import (
     mount_length,
     muscle_arm,
     quantise,
+    simulate_knee,
     task_terms,
 )
 from myodrive.exo.layout import (
     EMG_STEP_MV,
+    METHOD_DHBM,
     N_FIELDS,
     P_ADAPT,
     P_ANOISE,
     P_ASPAN,
+    P_ATTACHED,
     P_BS,
     P_COCON,
     P_DAMP,
     P_DFB,
     P_DURATION,
+    P_ENC,
     P_ENOISE,
     P_EST,
     P_FLIM,
     P_FNOISE,
     P_FRANGE,
+    P_HIGH_EVERY,
+    P_HORIZON,
     P_KFB,
     P_KS,
     P_LOOP,
+    P_METHOD,
     P_ONSET,
     P_PERC,
+    P_PID,
     P_RAMP,
     P_RATE,
     P_SHARE_RF,
@@ -79,7 +87,10 @@ from myodrive.exo.layout import (
     X_FAULT_T,
     X_OM,
     X_PERC,
+    X_PID_ERR,
+    X_PID_INT,
     X_SPEED,
+    X_TARGET,
     X_TH,
     X_TH_AGE,
     X_TH_COUNT,
@@ -160,6 +171,32 @@ def _sensor_ok(x, value, count, value_row, age_row, count_row, stale_ticks):
 
 
 @numba.njit(cache=True, error_model="numpy")
+def dhbm_target(p, theta, omega, torque):
+    """The Dynamic Human Body Model's step: the controller's body model simulated
+    ``P_HORIZON`` ahead from the measured flexion [rad] and speed [rad/s] under the knee
+    torque [N m] held constant (:func:`simulate_knee`). The controller cannot see the
+    trailing leg's floor contact, so its model carries the whole body weight: the
+    inconsistency the paper reports for the DHBM when the leg has contact."""
+    theta = simulate_knee(p, theta, omega, torque, p[P_HORIZON], 1e9)[0]
+    return min(max(theta, math.radians(p[P_TH_MIN])), math.radians(p[P_TH_MAX]))
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _position_loop(x, p, target_m, position_m, rate):
+    """PID of the actuator's length [m] (encoder reading) toward the DHBM target's
+    attachment distance; returns the commanded speed [m/s], the integral held within the
+    speed limit (anti-windup)."""
+    error = target_m - position_m
+    integral = x[X_PID_INT] + error / rate
+    limit = p[P_VLIM] / max(p[P_PID + 1], 1e-9)
+    x[X_PID_INT] = min(max(integral, -limit), limit)
+    command = p[P_PID] * error + p[P_PID + 1] * x[X_PID_INT]
+    command += p[P_PID + 2] * (error - x[X_PID_ERR]) * rate
+    x[X_PID_ERR] = error
+    return command
+
+
+@numba.njit(cache=True, error_model="numpy")
 def tick(x, p, arms, k, carrier, noise, faults, emg_in, events, out):
     """Advance wearer, orthosis and controller by control tick k (1 / rate seconds).
 
@@ -187,6 +224,7 @@ def tick(x, p, arms, k, carrier, noise, faults, emg_in, events, out):
     angle_read = quantise(
         math.degrees(theta) + p[P_ANOISE] * noise[4], a_step, -p[P_ASPAN] / 2, p[P_ASPAN]
     )
+    x_encoder = quantise(x[X_XA], p[P_ENC], -1.0, 1.0)
     force_count = x[X_F_COUNT] + (0.0 if faults[1] > 0 else 1.0)
     angle_count = x[X_TH_COUNT] + (0.0 if faults[3] > 0 else 1.0)
     if faults[0] > 0:
@@ -229,10 +267,16 @@ def tick(x, p, arms, k, carrier, noise, faults, emg_in, events, out):
     step_speed = math.radians(x[X_TH_LAST] - x[X_TH_PREV]) * rate
     x[X_SPEED] += (step_speed - x[X_SPEED]) / (1.0 + p[P_SPEED_FILTER] * rate)
     x[X_TH_PREV] = x[X_TH_LAST]
-    # P control of the speed, its gain inverting the torque rate -r k v of the straps, plus
-    # the speed at which the attachments move with the knee (so that the actuator follows)
-    v_cmd = -(t_supp - t_act_meas) / (arm_meas * p[P_KS] * p[P_LOOP])
-    v_cmd += arm_meas * x[X_SPEED]
+    if p[P_METHOD] == METHOD_DHBM:
+        if k % int(p[P_HIGH_EVERY]) == 0:  # the high-level loop: the body model, 100 Hz
+            model_torque = t_knee + t_act_meas if p[P_ATTACHED] > 0 else (1 + support) * t_knee
+            x[X_TARGET] = dhbm_target(p, theta_meas, x[X_SPEED], model_torque)
+        v_cmd = _position_loop(x, p, mount_length(p, x[X_TARGET]), x_encoder, rate)
+    else:
+        # P control of the speed, its gain inverting the torque rate -r k v of the straps,
+        # plus the speed at which the attachments move with the knee (so that it follows)
+        v_cmd = -(t_supp - t_act_meas) / (arm_meas * p[P_KS] * p[P_LOOP])
+        v_cmd += arm_meas * x[X_SPEED]
     limit = 0.95 * p[P_FLIM]  # near the clutch's force, no motion that adds force
     force_rate = -v_cmd  # tension grows as the actuator shortens
     if (x[X_F_LAST] > limit and force_rate > 0.0) or (x[X_F_LAST] < -limit and force_rate < 0.0):
@@ -291,6 +335,7 @@ def tick(x, p, arms, k, carrier, noise, faults, emg_in, events, out):
         out[13 + n] = envelopes[n]
         out[16 + n] = excitation[n]
     out[19] = x[X_FAULT]
+    out[20] = math.degrees(x[X_TARGET])
 
 
 @numba.njit(cache=True, error_model="numpy")

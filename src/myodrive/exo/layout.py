@@ -5,6 +5,7 @@ from __future__ import annotations
 
 G_MS2 = 9.80665
 TASK_EXTENSION, TASK_STEP = 0, 1
+METHOD_DFC, METHOD_DHBM = 0, 1
 # packed constants
 (
     P_TASK,
@@ -56,7 +57,12 @@ P_TRUE = 44  # A, f_max, s_max of RF, VL, ST (the wearer's, hidden)
 P_EST = 53  # A, f_max, s_max of RF, VL, ST (the controller's calibration)
 P_SOS = 62  # envelope biquad b0 b1 b2 a1 a2
 P_SPEED_FILTER = 67  # time constant of the knee-speed estimate [s]
-N_P = 68
+P_METHOD = 68  # 0 Direct Force Control, 1 Dynamic Human Body Model
+P_ATTACHED = 69  # DHBM: 1 = the model includes the actuator's torque
+P_HIGH_EVERY = 70  # control ticks per high-level (body model) step
+P_HORIZON = 71  # DHBM step [s]
+P_PID = 72  # DHBM position loop: P [1/s], I [1/s^2], D [1]
+N_P = 75
 # state
 (
     X_TH,
@@ -78,7 +84,10 @@ X_ACT = 14  # 3 activations [fraction of s_max]
 X_ENV = 17  # 3 x 2 biquad states
 X_SPEED = 23  # knee speed estimated from the Hall sensor [rad/s]
 X_TH_PREV = 24  # the previous valid Hall reading [deg]
-N_X = 25
+X_TARGET = 25  # DHBM target flexion [rad]
+X_PID_INT = 26  # DHBM position loop: integral [m s], last error [m]
+X_PID_ERR = 27
+N_X = 28
 # recorded fields
 FIELDS = (
     "time_s",
@@ -101,6 +110,7 @@ FIELDS = (
     "excitation_vl",
     "excitation_st",
     "fault",
+    "target_flexion_deg",
 )
 N_FIELDS = len(FIELDS)
 EMG_STEP_MV = 10.0 / 4096  # 12-bit ADC over +-5 V after the electrodes' x1000 gain

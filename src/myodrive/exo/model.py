@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from fractions import Fraction
 
 import numpy as np
 from scipy import signal
@@ -15,9 +16,11 @@ from myodrive.exo.params import ControlParams, OrthosisParams, WearerParams
 from myodrive.leg.anthropometry import leg
 from myodrive.myo.geometry import DEFAULT_MUSCLES, moment_arm
 from myodrive.recording import FloatArray
+from myodrive.schedule import MultiRate
 
 MUSCLES = ("RF", "VL", "ST")
 TASKS = {"extension": layout.TASK_EXTENSION, "step": layout.TASK_STEP}
+METHODS = {"dfc": layout.METHOD_DFC, "dhbm": layout.METHOD_DHBM}
 ARM_GRID = np.linspace(0.0, 2.5, 501)
 
 
@@ -92,8 +95,11 @@ def pack(
     orthosis: OrthosisParams,
     control: ControlParams,
     calibration: Calibration,
+    method: str = "dfc",
 ) -> FloatArray:
     """The kernel's packed constants (:data:`myodrive.exo.layout.N_P`,)."""
+    if method not in METHODS:
+        raise ParameterError(f"unknown method {method!r}; known: {sorted(METHODS)}")
     geo = task_geometry(task, wearer)
     p = np.zeros(layout.N_P)
     p[layout.P_TASK] = TASKS[task]
@@ -127,6 +133,18 @@ def pack(
     p[layout.P_RATE], p[layout.P_SUB] = control.rate_hz, control.substeps
     p[layout.P_ENOISE] = wearer.emg_noise_mv
     p[layout.P_SPEED_FILTER] = control.speed_filter_s
+    p[layout.P_METHOD] = METHODS[method]
+    p[layout.P_ATTACHED] = 1.0 if control.dhbm_attached else 0.0
+    # the two loops' periods as exact fractions of a second, the ratio a whole number
+    schedule = MultiRate(
+        {"low": Fraction(1) / Fraction(control.rate_hz), "high": control.dhbm_period_s}
+    )
+    ticks = Fraction(control.dhbm_period_s) * Fraction(control.rate_hz)
+    if ticks.denominator != 1:
+        raise ParameterError(f"the DHBM period {control.dhbm_period_s} s is not whole ticks")
+    p[layout.P_HIGH_EVERY] = schedule.ratio("high") // schedule.ratio("low")
+    p[layout.P_HORIZON] = control.dhbm_horizon_s
+    p[layout.P_PID : layout.P_PID + 3] = control.position_pid
     p[layout.P_FNOISE], p[layout.P_ANOISE] = orthosis.force_noise_n, orthosis.angle_noise_deg
     for n in range(3):
         p[layout.P_TRUE + 3 * n : layout.P_TRUE + 3 * n + 3] = (
@@ -154,6 +172,7 @@ def initial_state(p: FloatArray, orthosis: OrthosisParams, arms: FloatArray) -> 
     x[layout.X_TH] = theta
     x[layout.X_TH_LAST] = math.degrees(theta)
     x[layout.X_TH_PREV] = math.degrees(theta)
+    x[layout.X_TARGET] = theta
     hold = laws.task_terms(p, theta, 0.0, 0.0)[2]
     muscles = hold / (1.0 + p[layout.P_ADAPT] * p[layout.P_SUPPORT])
     assist = p[layout.P_SUPPORT] * muscles

@@ -208,7 +208,31 @@ class ControlParams(_Params):
         gt=0,
         description="A sensor whose reading has not updated for this long is stale [s].",
     )
-    rate_hz: float = Field(1000.0, gt=0, description="Both loops' rate [Hz] (the paper: 1 kHz).")
+    rate_hz: float = Field(
+        1000.0, gt=0, description="The low-level loop's rate [Hz] (the paper: 1 kHz; DFC's both)."
+    )
+    dhbm_period_s: str = Field(
+        "0.01",
+        description="DHBM: the high-level loop's period [s], an exact decimal (100 Hz).",
+    )
+    dhbm_horizon_s: float = Field(
+        0.02, gt=0, le=0.2, description="DHBM: how far each step simulates the body [s]."
+    )
+    dhbm_attached: bool = Field(
+        False,
+        description=(
+            "DHBM: the body model includes the actuator's measured torque (True), or "
+            "predicts the motion as if the orthosis were not attached, from the EMG torque "
+            "amplified by 1 + support (False, the default)."
+        ),
+    )
+    position_pid: tuple[float, float, float] = Field(
+        (40.0, 200.0, 0.0),
+        description=(
+            "DHBM's 1 kHz position loop on the actuator's length (encoder): P [1/s], "
+            "I [1/s^2], D [1] (assumed)."
+        ),
+    )
     substeps: int = Field(
         5, ge=1, le=50, description="Physics steps per control tick (5 kHz physics)."
     )

@@ -42,6 +42,7 @@ class Setup:
 
     task: str = "step"
     support: float = 1.0
+    method: str = "dfc"
     wearer: WearerParams = field(default_factory=WearerParams)
     orthosis: OrthosisParams = field(default_factory=OrthosisParams)
     control: ControlParams = field(default_factory=ControlParams)
@@ -70,7 +71,7 @@ class Setup:
         """The kernel's constants, with the true parameters as the calibration unless one
         is given."""
         calibration = self.calibration or Calibration.true_of(self.wearer)
-        return pack(self.task, self.wearer, self.orthosis, self.control, calibration)
+        return pack(self.task, self.wearer, self.orthosis, self.control, calibration, self.method)
 
     def emg_override(self) -> FloatArray:
         """(3, ticks) EMG [mV] for the controller, NaN = the wearer's own."""
@@ -97,6 +98,7 @@ class Run:
 
     fields: dict[str, FloatArray]
     events: list[dict[str, float | str]]
+    method: str = "dfc"
 
     def __getitem__(self, name: str) -> FloatArray:
         return self.fields[name]
@@ -124,7 +126,8 @@ def simulate(setup: Setup) -> Run:
         x, p, arms, carrier, noise, setup.fault_flags(), setup.emg_override(), events
     )
     fields = {name: record[:, i].copy() for i, name in enumerate(layout.FIELDS)}
-    return Run(fields, _events(events, int(x[layout.X_EVENTS]), setup.control.rate_hz))
+    events_list = _events(events, int(x[layout.X_EVENTS]), setup.control.rate_hz)
+    return Run(fields, events_list, setup.method)
 
 
 class Stream:

@@ -32,6 +32,7 @@ from myodrive.insect.layout import (
     R_TOFF,
     R_TON,
     S_FS_TICK,
+    S_PWM_STEPS,
     W_COMMAND_LENGTH,
     W_DUTY,
     W_SUPPLY,
@@ -55,7 +56,7 @@ def _tick(
     """
     n_sub = int(robot[R_SUB])
     dt = 1.0 / (settings[S_FS_TICK] * n_sub)
-    period_steps = 10 * n_sub  # the PWM period: 10 ticks
+    period_steps = int(settings[S_PWM_STEPS])  # the PWM period (RobotParams.schedule)
     first = k * n_sub
     begin_tick(
         S, W, P, lanes, kind, settings, robot, x_lev, x_dep, forced, k, seeds, noise, out, measured

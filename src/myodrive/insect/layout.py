@@ -47,8 +47,8 @@ from __future__ import annotations
     R_PATM,
 ) = range(34)
 # Run settings (not fitted).
-S_FS_TICK, S_THR_LEV, S_THR_DEP, S_RELEASE, S_HOLD_TICKS, S_PULSE_MAX_S = range(6)
-N_SETTINGS = 6
+S_FS_TICK, S_THR_LEV, S_THR_DEP, S_RELEASE, S_HOLD_TICKS, S_PULSE_MAX_S, S_PWM_STEPS = range(7)
+N_SETTINGS = 7
 # State: angle [rad], speed [rad/s], BPA pressures [Pa abs], valves open (0/1) and how long
 # their command has differed [physics steps] (valve order: inlet levator, inlet depressor,
 # exhaust levator, exhaust depressor), spike detector, spike area

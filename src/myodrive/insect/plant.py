@@ -24,6 +24,7 @@ from myodrive.insect.layout import (
     S_FS_TICK,
     S_HOLD_TICKS,
     S_PULSE_MAX_S,
+    S_PWM_STEPS,
     S_RELEASE,
     S_THR_DEP,
     S_THR_LEV,
@@ -151,6 +152,7 @@ class SimulatedRobot:
         self.settings[S_RELEASE] = 0.5
         self.settings[S_HOLD_TICKS] = round(hold_s * data.control_rate_hz)
         self.settings[S_PULSE_MAX_S] = pulse_max_s
+        self.settings[S_PWM_STEPS] = self.robot.schedule().ratio("pwm")
         self._packed = self.robot.packed()
         self._rng = np.random.default_rng(seed)
         self.evaluations = 0

@@ -14,7 +14,9 @@ import math
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
+from myodrive.insect.data import TICKS_PER_SAMPLE
 from myodrive.recording import FloatArray
+from myodrive.schedule import MultiRate
 
 P_ATM_PA = 101_325.0
 R_AIR = 287.05  # specific gas constant of dry air [J/(kg K)]
@@ -193,6 +195,12 @@ class RobotParams(BaseModel):
             "natural frequency (~67 rad/s) times the step is 0.04."
         ),
     )
+
+    def schedule(self) -> MultiRate:
+        """The joint's rates in whole physics steps: the physics step, the 559 Hz control
+        tick (``substeps`` steps) and the 55.9 Hz PWM period (10 ticks, exactly)."""
+        ticks = TICKS_PER_SAMPLE
+        return MultiRate({"physics": 1, "control": self.substeps, "pwm": self.substeps * ticks})
 
     def bpa_rest_volume_m3(self) -> float:
         """Volume of one BPA at rest length [m^3]: pi r0^2 L0."""
