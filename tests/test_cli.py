@@ -244,3 +244,22 @@ def test_dhbm_validate_on_the_real_trials(tmp_path, capsys):
     results = json.loads((tmp_path / "d.json").read_text())
     assert len(results) == 7  # 8 sen files, 1Nsen and 2Nsen the same recording
     assert all("error" not in r for r in results)
+
+
+def test_exo_reads_a_myoprocessor_calibration(tmp_path, capsys):
+    calib = tmp_path / "calib.json"
+    muscles = {
+        "RF": {"A": -1.0, "f_max_N": 1800.0, "s_max": 0.6},
+        "VL": {"A": -2.5, "f_max_N": 2200.0, "s_max": 0.8},
+        "ST": {"A": -1.0, "f_max_N": 1200.0, "s_max": 0.5},
+    }
+    calib.write_text(json.dumps({"muscles": muscles}))
+    out = tmp_path / "run"
+    code, text, _ = call(capsys, "exo", "--out", str(out), "--calibration", str(calib), "--json")
+    assert code in (0, None)
+    summary = json.loads(text)
+    assert summary["calibration"] == "given file"
+    bad = tmp_path / "bad.json"
+    bad.write_text(json.dumps({"muscles": {"RF": muscles["RF"]}}))
+    code, _, err = call(capsys, "exo", "--out", str(out), "--calibration", str(bad))
+    assert code == 2 and "missing ['VL', 'ST']" in err
