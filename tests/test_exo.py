@@ -240,7 +240,9 @@ def test_dhbm_step_is_the_open_chain_model_and_runs_at_100_hz():
     body = OpenChain.of()
     for theta, omega, torque in ((1.2, 0.0, 5.0), (0.6, -1.0, 12.0), (0.3, 0.5, -2.0)):
         expected = body.forward(theta, omega, torque, 0.02)[0]
-        assert kernel.dhbm_target(p, theta, omega, torque) == pytest.approx(expected, abs=1e-12)
+        assert kernel.dhbm_target(p, theta, omega, torque, 0.0) == pytest.approx(
+            expected, abs=1e-12
+        )
     run = simulate(setup)
     target = run["target_flexion_deg"]
     changes = np.flatnonzero(np.diff(target) != 0) + 1

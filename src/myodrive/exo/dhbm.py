@@ -71,7 +71,7 @@ class OpenChain:
         torque (RK4 in steps of at most ``dt``; no joint limits: a prediction, not the
         leg). The same law the orthosis controller runs (:func:`laws.simulate_knee`)."""
         theta, omega = laws.simulate_knee(
-            self.packed(), float(flexion), float(speed), float(torque_nm), duration_s, 0.0, dt
+            self.packed(), float(flexion), float(speed), float(torque_nm), 0.0, duration_s, 0.0, dt
         )
         return float(theta), float(omega)
 

@@ -70,6 +70,7 @@ from myodrive.exo.layout import (
     P_SUB,
     P_SUPPORT,
     P_TACT,
+    P_TASK,
     P_TH_END,
     P_TH_MAX,
     P_TH_MIN,
@@ -77,6 +78,8 @@ from myodrive.exo.layout import (
     P_TMOTOR,
     P_TRUE,
     P_VLIM,
+    TASK_STEP,
+    X_ACCEL,
     X_ACT,
     X_ENV,
     X_EVENTS,
@@ -90,6 +93,7 @@ from myodrive.exo.layout import (
     X_PID_ERR,
     X_PID_INT,
     X_SPEED,
+    X_SPEED_PREV,
     X_TARGET,
     X_TH,
     X_TH_AGE,
@@ -171,13 +175,13 @@ def _sensor_ok(x, value, count, value_row, age_row, count_row, stale_ticks):
 
 
 @numba.njit(cache=True, error_model="numpy")
-def dhbm_target(p, theta, omega, torque):
+def dhbm_target(p, theta, omega, torque, other):
     """The Dynamic Human Body Model's step: the controller's body model simulated
     ``P_HORIZON`` ahead from the measured flexion [rad] and speed [rad/s] under the knee
-    torque [N m] held constant (:func:`simulate_knee`). The controller cannot see the
-    trailing leg's floor contact, so its model carries the whole body weight: the
-    inconsistency the paper reports for the DHBM when the leg has contact."""
-    theta = simulate_knee(p, theta, omega, torque, p[P_HORIZON], 1e9)[0]
+    torque [N m] and the other generalised force [N m] held constant
+    (:func:`simulate_knee`); the model carries the whole body weight, the other force
+    (the trailing leg's contact) coming from inverse dynamics."""
+    theta = simulate_knee(p, theta, omega, torque, other, p[P_HORIZON], 1e9)[0]
     return min(max(theta, math.radians(p[P_TH_MIN])), math.radians(p[P_TH_MAX]))
 
 
@@ -267,10 +271,18 @@ def tick(x, p, arms, k, carrier, noise, faults, emg_in, events, out):
     step_speed = math.radians(x[X_TH_LAST] - x[X_TH_PREV]) * rate
     x[X_SPEED] += (step_speed - x[X_SPEED]) / (1.0 + p[P_SPEED_FILTER] * rate)
     x[X_TH_PREV] = x[X_TH_LAST]
+    step_accel = (x[X_SPEED] - x[X_SPEED_PREV]) * rate
+    x[X_ACCEL] += (step_accel - x[X_ACCEL]) / (1.0 + p[P_SPEED_FILTER] * rate)
+    x[X_SPEED_PREV] = x[X_SPEED]
     if p[P_METHOD] == METHOD_DHBM:
         if k % int(p[P_HIGH_EVERY]) == 0:  # the high-level loop: the body model, 100 Hz
             model_torque = t_knee + t_act_meas if p[P_ATTACHED] > 0 else (1 + support) * t_knee
-            x[X_TARGET] = dhbm_target(p, theta_meas, x[X_SPEED], model_torque)
+            other = 0.0
+            if p[P_TASK] == TASK_STEP:  # the contact force from inverse dynamics, held
+                inertia, bias, gravity, _ = task_terms(p, theta_meas, x[X_SPEED], 1e9)
+                other = inertia * x[X_ACCEL] + bias - gravity + p[P_DAMP] * x[X_SPEED]
+                other += t_knee + t_act_meas
+            x[X_TARGET] = dhbm_target(p, theta_meas, x[X_SPEED], model_torque, other)
         v_cmd = _position_loop(x, p, mount_length(p, x[X_TARGET]), x_encoder, rate)
     else:
         # P control of the speed, its gain inverting the torque rate -r k v of the straps,

@@ -115,26 +115,27 @@ def quantise(value, step, low, high):
 
 
 @numba.njit(cache=True, error_model="numpy")
-def simulate_knee(p, theta, omega, torque, duration, t, dt=1e-3):
+def simulate_knee(p, theta, omega, torque, other, duration, t, dt=1e-3):
     """Flexion [rad] and speed [rad/s] of the task's knee model after ``duration`` [s] from
-    (theta, omega) at time t under a constant extension torque [N m] (RK4, steps of at most
-    ``dt``): the Dynamic Human Body Model's forward simulation."""
+    (theta, omega) at time t under a constant extension torque [N m] and a constant other
+    generalised force [N m, flexing] (RK4, steps of at most ``dt``): the Dynamic Human
+    Body Model's forward simulation."""
     steps = max(1, math.ceil(duration / dt - 1e-9))
     h = duration / steps
     for _ in range(steps):
-        k1v, k1a = omega, _accel(p, theta, omega, torque, t)
+        k1v, k1a = omega, _accel(p, theta, omega, torque, other, t)
         k2v = omega + h / 2 * k1a
-        k2a = _accel(p, theta + h / 2 * k1v, k2v, torque, t)
+        k2a = _accel(p, theta + h / 2 * k1v, k2v, torque, other, t)
         k3v = omega + h / 2 * k2a
-        k3a = _accel(p, theta + h / 2 * k2v, k3v, torque, t)
+        k3a = _accel(p, theta + h / 2 * k2v, k3v, torque, other, t)
         k4v = omega + h * k3a
-        k4a = _accel(p, theta + h * k3v, k4v, torque, t)
+        k4a = _accel(p, theta + h * k3v, k4v, torque, other, t)
         theta += h / 6 * (k1v + 2 * k2v + 2 * k3v + k4v)
         omega += h / 6 * (k1a + 2 * k2a + 2 * k3a + k4a)
     return theta, omega
 
 
 @numba.njit(cache=True, error_model="numpy")
-def _accel(p, theta, omega, torque, t):
+def _accel(p, theta, omega, torque, other, t):
     inertia, bias, gravity, _ = task_terms(p, theta, omega, t)
     return (gravity - bias - torque - p[P_DAMP] * omega) / inertia

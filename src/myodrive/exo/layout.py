@@ -87,7 +87,9 @@ X_TH_PREV = 24  # the previous valid Hall reading [deg]
 X_TARGET = 25  # DHBM target flexion [rad]
 X_PID_INT = 26  # DHBM position loop: integral [m s], last error [m]
 X_PID_ERR = 27
-N_X = 28
+X_ACCEL = 28  # knee acceleration estimated from the speed estimate [rad/s^2]
+X_SPEED_PREV = 29
+N_X = 30
 # recorded fields
 FIELDS = (
     "time_s",
