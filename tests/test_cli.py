@@ -239,11 +239,20 @@ def test_exo_writes_the_figure_and_summary(tmp_path, capsys):
 
 def test_dhbm_validate_on_the_real_trials(tmp_path, capsys):
     folder = data_path("uci_lower_limb")
-    code, _, _ = call(capsys, "dhbm-validate", str(folder), "--out", str(tmp_path / "d.json"))
+    code, _, _ = call(
+        capsys,
+        "dhbm-validate",
+        str(folder),
+        "--out",
+        str(tmp_path / "d.json"),
+        "--figures",
+        str(tmp_path),
+    )
     assert code in (0, None)
     results = json.loads((tmp_path / "d.json").read_text())
     assert len(results) == 7  # 8 sen files, 1Nsen and 2Nsen the same recording
     assert all("error" not in r for r in results)
+    assert (tmp_path / "dhbm_1Nsen.png").stat().st_size > 20_000
 
 
 def test_exo_reads_a_myoprocessor_calibration(tmp_path, capsys):

@@ -80,6 +80,9 @@ def exo(
 def dhbm_validate(
     folder: Annotated[Path, typer.Argument(help="The UCI lower-limb data folder.")],
     out: Annotated[Path | None, typer.Option("--out", help="Write the results as JSON.")] = None,
+    figures: Annotated[
+        Path | None, typer.Option("--figures", help="Folder for a figure per file.")
+    ] = None,
 ) -> None:
     """The Dynamic Human Body Model on the UCI sitting leg-extension trials: calibrate on
     the first half of each file's repetitions, predict the knee angle 20 and 100 ms ahead
@@ -90,7 +93,7 @@ def dhbm_validate(
 
     if not folder.is_dir():
         raise FileNotFoundError(f"{folder}: no such folder")
-    results = evaluate_folder(folder)
+    results = evaluate_folder(folder, figures)
     if not results:
         raise ParameterError(f"{folder}: no *sen.txt files")
     table = Table(

@@ -62,9 +62,12 @@ def _r2(measured: FloatArray, predicted: FloatArray) -> float:
     )
 
 
-def evaluate_file(path: str | Path, model: OpenChain | None = None) -> dict[str, Any]:
+def evaluate_file(
+    path: str | Path, model: OpenChain | None = None, figure: Path | None = None
+) -> dict[str, Any]:
     """Calibrate on the first half of the repetitions, predict on the rest; RMSE [deg] and
-    R^2 of the angle 20 ms ahead, and R^2 of its change, for the DHBM and the baselines."""
+    R^2 of the angle 20 and 100 ms ahead, and R^2 of its change, for the DHBM and the
+    baselines; with ``figure``, a PNG of the held-out half."""
     recordings = {rec.name: rec for rec in load_uci_txt(path)}
     emg, angle = recordings["emg"], recordings["goniometer"]
     step = round(emg.fs / RATE_HZ)
@@ -98,8 +101,10 @@ def evaluate_file(path: str | Path, model: OpenChain | None = None) -> dict[str,
         "samples_sha1": recordings["emg"].metadata.get("samples_sha1"),
     }
     th = np.degrees(theta[test])
+    curves = {}
     for ahead in HORIZONS:
         predicted = predict_steps(body, theta[test], emg_torque, RATE_HZ, ahead / RATE_HZ)
+        curves[ahead] = np.degrees(predicted)
         target, now = th[1 + ahead :], th[1:-ahead]
         candidates = {
             "dhbm": np.degrees(predicted[1:-ahead]),
@@ -115,17 +120,56 @@ def evaluate_file(path: str | Path, model: OpenChain | None = None) -> dict[str,
             }
             for name, guess in candidates.items()
         }
+    if figure is not None:
+        _figure(Path(path).name, th, curves, torque[test], emg_torque, figure)
     return result
 
 
-def evaluate_folder(folder: str | Path) -> list[dict[str, Any]]:
+def _figure(
+    name: str,
+    measured: FloatArray,
+    predicted: dict[int, FloatArray],
+    torque: FloatArray,
+    emg_torque: FloatArray,
+    path: Path,
+) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    t = np.arange(measured.size) / RATE_HZ
+    fig, (top, bottom) = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+    top.plot(t, measured, color="black", label="measured")
+    ahead = max(predicted)
+    shifted = np.full(measured.size, np.nan)
+    shifted[ahead:] = predicted[ahead][:-ahead]
+    top.plot(t, shifted, color="tab:green", label=f"DHBM, {round(1000 * ahead / RATE_HZ)} ms ahead")
+    top.set_ylabel("knee flexion [deg]")
+    top.legend(fontsize=8)
+    bottom.plot(t, torque, color="black", label="inverse dynamics")
+    bottom.plot(t, emg_torque, color="tab:red", label="myoprocessor (EMG)")
+    bottom.set_ylabel("knee extension torque [N m]")
+    bottom.set_xlabel("time in the held-out half [s]")
+    bottom.legend(fontsize=8)
+    for ax in (top, bottom):
+        ax.grid(alpha=0.3)
+    fig.suptitle(f"{name}: Dynamic Human Body Model on held-out repetitions")
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def evaluate_folder(folder: str | Path, figures: Path | None = None) -> list[dict[str, Any]]:
     """:func:`evaluate_file` for every ``*sen.txt`` under ``folder``, each recording once
-    (the data set holds some under two names); a file that cannot be evaluated is
-    reported with its reason instead of results."""
+    (the data set holds some under two names), with a figure per file into ``figures``
+    if given; a file that cannot be evaluated is reported with its reason instead."""
     results, seen = [], set()
     for path in sorted(Path(folder).rglob("*sen.txt")):
         try:
-            result = evaluate_file(path)
+            figure = None if figures is None else figures / f"dhbm_{path.stem}.png"
+            result = evaluate_file(path, figure=figure)
         except RecordingError as exc:
             results.append({"file": path.name, "error": str(exc)})
             continue
