@@ -1,12 +1,14 @@
-"""Speed of the 1 kHz Direct Force Control loop (wearer's EMG, envelope, myoprocessor,
-controller, safety layer, orthosis and knee physics at 5 kHz).
+"""Speed of the 1 kHz orthosis loop (wearer's EMG, envelope, myoprocessor, controller:
+Direct Force Control or the 100 Hz body model with its 1 kHz position loop, safety layer,
+orthosis and knee physics at 5 kHz).
 
 Measures, in one run on this machine, the streaming runner (one compiled tick per Python
 call, as a real-time controller would run) and, as the in-run baseline, the batch runner
 (the whole run in one compiled call), each as a real-time factor (simulated seconds per
 wall-clock second; median of repeats).
 
-Run: ``python bench/bench_exo.py [--seconds 3.5] [--repeats 7] [--json out.json]``
+Run: ``python bench/bench_exo.py [--method dfc|dhbm] [--seconds 3.5] [--repeats 7]
+[--json out.json]``
 """
 
 from __future__ import annotations
@@ -42,9 +44,10 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=3.5)
     parser.add_argument("--repeats", type=int, default=7)
+    parser.add_argument("--method", default="dfc", choices=["dfc", "dhbm"])
     parser.add_argument("--json", type=Path)
     args = parser.parse_args()
-    setup = Setup(task="step", support=1.0, duration_s=args.seconds)
+    setup = Setup(task="step", support=1.0, method=args.method, duration_s=args.seconds)
     _batch(setup), _stream(Setup(task="step", duration_s=0.01))  # compile or load the cache
     stream_s = float(np.median([_stream(setup) for _ in range(args.repeats)]))
     batch_s = float(np.median([_batch(setup) for _ in range(args.repeats)]))
@@ -52,6 +55,7 @@ def main() -> None:
         "date": date.today().isoformat(),
         "machine": f"{platform.processor() or platform.machine()}, Python "
         f"{platform.python_version()}, numba {numba.__version__}",
+        "method": args.method,
         "simulated_s": args.seconds,
         "ticks": setup.n_ticks,
         "stream_realtime_factor": args.seconds / stream_s,
