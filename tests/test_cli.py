@@ -267,7 +267,8 @@ def test_exo_reads_a_myoprocessor_calibration(tmp_path, capsys):
     code, text, _ = call(capsys, "exo", "--out", str(out), "--calibration", str(calib), "--json")
     assert code in (0, None)
     summary = json.loads(text)
-    assert summary["calibration"] == "given file"
+    assert summary["calibration"]["source"] == "given file"
+    assert summary["calibration"]["f_max_N"] == [1800.0, 2200.0, 1200.0]
     bad = tmp_path / "bad.json"
     bad.write_text(json.dumps({"muscles": {"RF": muscles["RF"]}}))
     code, _, err = call(capsys, "exo", "--out", str(out), "--calibration", str(bad))

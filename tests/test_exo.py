@@ -253,3 +253,24 @@ def test_dhbm_step_is_the_open_chain_model_and_runs_at_100_hz():
         Setup(control=ControlParams(dhbm_period_s="0.0105"), method="dhbm").packed()
     with pytest.raises(ParameterError, match="unknown method"):
         Setup(method="magic").packed()
+
+
+def test_the_calibration_session_fits_the_torque_without_knowing_the_truth():
+    """The paper's isometric session on the simulated wearer: the fitted myoprocessor
+    explains the session's torque and a new session's (other noise), with parameters of
+    its own (the controller never sees the wearer's)."""
+    from myodrive.exo.calibrate import calibrate, session_data
+
+    calibration, model = calibrate(seed=0)
+    assert model.score(*session_data(seed=0)) > 0.98
+    assert model.score(*session_data(seed=5)) > 0.95
+    truth = WearerParams()
+    assert truth.true_curvature != calibration.A
+    assert calibration.f_max_n != truth.true_f_max_n
+
+
+def test_the_experiment_is_calibrated_by_the_session(step_experiment):
+    calib = step_experiment["calibration"]
+    assert calib["source"] == "simulated isometric session"
+    assert calib["session_torque_r2"] > 0.98
+    assert step_experiment["rms_target_error_deg"] is None  # DFC has no body-model target

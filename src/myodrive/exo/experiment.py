@@ -15,9 +15,11 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from myodrive.errors import ParameterError
+from myodrive.exo.calibrate import calibrate, session_data
 from myodrive.exo.model import MUSCLES, Calibration
 from myodrive.exo.runner import Fault, Run, Setup, simulate
 from myodrive.myo.calibration import Myoprocessor
+from myodrive.recording import FloatArray
 
 METHODS = ("dfc", "dhbm")
 
@@ -39,7 +41,12 @@ def load_calibration(path: Path) -> Calibration:
     )
 
 
-def metrics(run: Run) -> dict[str, float]:
+def _session_envelopes(seed: int) -> tuple[FloatArray, float, FloatArray]:
+    """The calibration session's 100 Hz envelopes, knee angle [rad] and smoothed torque."""
+    return session_data(seed=seed)
+
+
+def metrics(run: Run) -> dict[str, float | None]:
     """Peak EMG-derived and actuator torques [N m], the knee's rms deviation from the
     wearer's intended motion [deg], the actuator's rms deviation from the support target
     [N m] (DFC) and the knee's from the body model's target [deg] (DHBM)."""
@@ -52,7 +59,9 @@ def metrics(run: Run) -> dict[str, float]:
         "peak_actuator_torque_Nm": float(np.max(np.abs(run["actuator_torque_nm"]))),
         "rms_tracking_error_deg": float(np.sqrt(np.mean(angle_error**2))),
         "rms_support_error_Nm": float(np.sqrt(np.mean(torque_error**2))),
-        "rms_target_error_deg": float(np.sqrt(np.mean(target_error**2))),
+        "rms_target_error_deg": (
+            float(np.sqrt(np.mean(target_error**2))) if run.method == "dhbm" else None
+        ),
         "peak_actuator_force_N": float(np.max(np.abs(run["actuator_force_n"]))),
         "peak_motor_speed_m_per_s": float(np.max(np.abs(run["motor_speed_m_per_s"]))),
     }
@@ -70,9 +79,17 @@ def run_experiment(
     faults: tuple[Fault, ...] = (),
 ) -> dict[str, Any]:
     """Run the task at ``support`` and unsupported (same seed), write ``summary.json``,
-    ``trajectories.csv`` and ``fig5.png`` into ``out``; return the summary."""
+    ``trajectories.csv`` and ``fig5.png`` into ``out``; return the summary. Without a
+    ``calibration`` the controller is calibrated by the simulated isometric session
+    (:mod:`myodrive.exo.calibrate`), never from the wearer's true parameters."""
     if method not in METHODS:
         raise ParameterError(f"--method {method!r}: choose one of {list(METHODS)}")
+    source = "given file"
+    session_r2 = None
+    if calibration is None:  # the paper's isometric session on the wearer, then hidden truth
+        calibration, fitted = calibrate(seed=seed)
+        source = "simulated isometric session"
+        session_r2 = fitted.score(*_session_envelopes(seed))
 
     def setup(level: float, injected: tuple[Fault, ...]) -> Setup:
         return Setup(
@@ -95,7 +112,13 @@ def run_experiment(
         **metrics(supported),
         "safety_events": len(supported.events),
         "events": supported.events,
-        "calibration": "given file" if calibration else "the wearer's true parameters",
+        "calibration": {
+            "source": source,
+            "session_torque_r2": session_r2,
+            "A": list(calibration.A),
+            "f_max_N": list(calibration.f_max_n),
+            "s_max_mV": list(calibration.s_max_mv),
+        },
         "seed": seed,
         "unsupported": metrics(baseline),
     }

@@ -1,0 +1,105 @@
+"""The paper's calibration session on the simulated wearer: isometric contractions with the
+orthosis locked, EMG and the load cell's torque recorded, the myoprocessor fitted by the
+table method (:class:`myodrive.myo.calibration.Myoprocessor`). The controller then knows
+only this calibration, never the wearer's true parameters.
+
+Protocol (seeded): the knee locked at 60 deg flexion, seated (no floor contact); contractions
+of the extensors with two different rectus femoris / vastus lateralis shares (so that
+their parameters can be told apart) and of the semitendinosus, each a slow ramp up to
+about 80 % of maximum, a hold and a ramp down, separated by rest. The load cell's force
+and the envelopes are both low-passed at 2 Hz, as in the paper.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from myodrive.exo import laws, layout
+from myodrive.exo.model import MUSCLES, Calibration, inputs, muscle_arms
+from myodrive.exo.params import OrthosisParams, WearerParams
+from myodrive.myo.calibration import Myoprocessor
+from myodrive.preprocess import Envelope, Lowpass
+from myodrive.recording import FloatArray, Recording
+
+RATE_HZ = 1000.0
+KNEE_DEG = 60.0
+# (RF, VL, ST) excitation shares of each contraction, peak excitation 0.8
+CONTRACTIONS = ((0.6, 0.3, 0.0), (0.25, 0.8, 0.0), (0.0, 0.0, 0.8), (0.8, 0.6, 0.0))
+
+
+def session(
+    wearer: WearerParams, orthosis: OrthosisParams, seed: int = 0
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """(EMG (3, n) [mV], measured knee torque (n,) [N m], excitation (3, n)) of the
+    isometric session at 1 kHz."""
+    rng = np.random.default_rng(seed)
+    ramp, hold, rest = 3.0, 2.0, 2.0
+    pieces = [np.zeros((3, int(rest * RATE_HZ)))]
+    for shares in CONTRACTIONS:
+        up = np.linspace(0.0, 1.0, int(ramp * RATE_HZ))
+        shape = np.concatenate([up, np.ones(int(hold * RATE_HZ)), up[::-1]])
+        pieces.append(np.outer(shares, shape))
+        pieces.append(np.zeros((3, int(rest * RATE_HZ))))
+    excitation = np.maximum(np.hstack(pieces), wearer.co_contraction)
+    n = excitation.shape[1]
+    # activation dynamics (first order), forces through the true curves, torque at the knee
+    alpha = 1.0 / (1.0 + wearer.activation_s * RATE_HZ)
+    activation = np.empty_like(excitation)
+    state = excitation[:, 0].copy()
+    for k in range(n):
+        state += alpha * (excitation[:, k] - state)
+        activation[:, k] = state
+    arms = muscle_arms()
+    theta = math.radians(KNEE_DEG)
+    torque = np.zeros(n)
+    for m in range(3):
+        a, f_max, s_max = wearer.true_curvature[m], wearer.true_f_max_n[m], wearer.s_max_mv[m]
+        arm = laws.muscle_arm(arms, theta, m)
+        force = np.array([laws.force(v * s_max, s_max, a, f_max) for v in activation[m]])
+        torque += arm * force
+    # the load cell (12-bit, noisy) reads the actuator's holding force; torque = force x arm
+    p_arm = abs(orthosis.length_m(theta + 1e-6) - orthosis.length_m(theta - 1e-6)) / 2e-6
+    force_step = 2 * orthosis.force_range_n / 4096
+    cell = torque / p_arm + orthosis.force_noise_n * rng.standard_normal(n)
+    measured = np.round(cell / force_step) * force_step * p_arm
+    # EMG: a band-limited carrier whose rectified mean is the excitation x s_max
+    carrier, _ = inputs(n, RATE_HZ, seed + 1)
+    level = np.asarray(wearer.s_max_mv)[:, None] * excitation
+    emg = level * carrier * math.sqrt(math.pi / 2)
+    emg += wearer.emg_noise_mv * rng.standard_normal(emg.shape)
+    emg = np.clip(np.round(emg / layout.EMG_STEP_MV) * layout.EMG_STEP_MV, -5.0, 5.0)
+    return emg, measured, excitation
+
+
+def session_data(
+    wearer: WearerParams | None = None, orthosis: OrthosisParams | None = None, seed: int = 0
+) -> tuple[FloatArray, float, FloatArray]:
+    """The session as the calibration sees it: envelopes (3, n) [mV] and the knee torque
+    [N m], both low-passed at 2 Hz (zero-phase) and kept at 100 Hz, and the knee angle
+    [rad]."""
+    emg, torque, _ = session(wearer or WearerParams(), orthosis or OrthosisParams(), seed)
+    rec = Recording(emg, RATE_HZ, labels=MUSCLES, units=("mV",) * 3, name="calibration")
+    envelopes = Envelope(cutoff_hz=2.0, order=2).offline(rec).data
+    force = Recording(torque[None, :], RATE_HZ, labels=("torque",), units=("N m",))
+    smoothed = Lowpass(cutoff_hz=2.0, order=2).offline(force).data[0]
+    step = 10  # 100 Hz is plenty for 2 Hz signals
+    return envelopes[:, ::step], math.radians(KNEE_DEG), smoothed[::step]
+
+
+def calibrate(
+    wearer: WearerParams | None = None,
+    orthosis: OrthosisParams | None = None,
+    seed: int = 0,
+) -> tuple[Calibration, Myoprocessor]:
+    """Run the session and fit the myoprocessor; returns the controller's calibration and
+    the fitted model (its ``score`` on :func:`session_data` is the calibration's R^2)."""
+    envelopes, angle, torque = session_data(wearer, orthosis, seed)
+    model = Myoprocessor(list(MUSCLES)).fit(envelopes, angle, torque)
+    calibration = Calibration(
+        A=tuple(float(v) for v in model.A_),  # type: ignore[arg-type]
+        f_max_n=tuple(float(v) for v in model.f_max_),  # type: ignore[arg-type]
+        s_max_mv=tuple(float(v) for v in model.s_max_),  # type: ignore[arg-type]
+    )
+    return calibration, model
