@@ -101,6 +101,9 @@ def test_plot_writes_a_png(tmp_path, capsys):
         (["exo", "--out", "o", "--fault", "force-nan@soon"], "KIND@SECONDS"),
         (["exo", "--out", "o", "--calibration", "nope.json"], "no such calibration file"),
         (["dhbm-validate", "nowhere"], "nowhere: no such folder"),
+        (["exo", "--out", "o", "--seed", "-1"], "seed must be >= 0"),
+        (["exo", "--out", "o", "--duration", "1e9"], "duration must be in"),
+        (["exo", "--out", "o", "--support", "nan"], "support nan"),
     ],
 )
 def test_user_errors_are_one_line_and_exit_2(tmp_path, capsys, monkeypatch, argv, needle):

@@ -16,6 +16,7 @@ import math
 
 import numpy as np
 
+from myodrive.errors import ParameterError
 from myodrive.exo import laws, layout
 from myodrive.exo.model import MUSCLES, Calibration, inputs, muscle_arms
 from myodrive.exo.params import OrthosisParams, WearerParams
@@ -34,6 +35,8 @@ def session(
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
     """(EMG (3, n) [mV], measured knee torque (n,) [N m], excitation (3, n)) of the
     isometric session at 1 kHz."""
+    if seed < 0:
+        raise ParameterError(f"seed must be >= 0, got {seed}")
     rng = np.random.default_rng(seed)
     ramp, hold, rest = 3.0, 2.0, 2.0
     pieces = [np.zeros((3, int(rest * RATE_HZ)))]

@@ -18,6 +18,7 @@ from myodrive.recording import FloatArray
 FAULT_KINDS = {"force-nan": 0, "force-stale": 1, "angle-nan": 2, "angle-stale": 3}
 SENSORS = ("force", "angle")
 MAX_EVENTS = 8
+MAX_DURATION_S = 600.0  # one run; its record is held in memory (10 min = 60 MB)
 
 
 @dataclass(frozen=True)
@@ -53,8 +54,12 @@ class Setup:
     controller_emg_mv: FloatArray | None = None  # (3, ticks): EMG the controller reads instead
 
     def __post_init__(self) -> None:
-        if not np.isfinite(self.duration_s) or self.duration_s <= 0:
-            raise ParameterError(f"duration must be > 0 s, got {self.duration_s}")
+        if not (np.isfinite(self.duration_s) and 0 < self.duration_s <= MAX_DURATION_S):
+            raise ParameterError(
+                f"duration must be in (0, {MAX_DURATION_S:g}] s, got {self.duration_s}"
+            )
+        if self.seed < 0:
+            raise ParameterError(f"seed must be >= 0, got {self.seed}")
         try:
             self.control = ControlParams.model_validate(
                 {**self.control.model_dump(), "support": float(self.support)}
