@@ -63,7 +63,7 @@ def session(
         force = np.array([laws.force(v * s_max, s_max, a, f_max) for v in activation[m]])
         torque += arm * force
     # the load cell (12-bit, noisy) reads the actuator's holding force; torque = force x arm
-    p_arm = abs(orthosis.length_m(theta + 1e-6) - orthosis.length_m(theta - 1e-6)) / 2e-6
+    p_arm = abs(orthosis.moment_arm_m(theta))
     force_step = 2 * orthosis.force_range_n / 4096
     cell = torque / p_arm + orthosis.force_noise_n * rng.standard_normal(n)
     measured = np.round(cell / force_step) * force_step * p_arm

@@ -21,6 +21,7 @@ import math
 import numba
 import numpy as np
 
+from myodrive.adc import quantise
 from myodrive.exo.laws import (
     force,
     inverse_force,
@@ -28,7 +29,6 @@ from myodrive.exo.laws import (
     moment_arm,
     mount_length,
     muscle_arm,
-    quantise,
     simulate_knee,
     task_terms,
 )

@@ -1,6 +1,6 @@
 """Pure compiled laws of the orthosis system: the intended motion, the knee's equation of
-motion for each task, the actuator's geometry, the EMG-to-force curve and its inverse, and
-the ADC. Knee angle: flexion [rad], 0 = straight; torques: extension positive [N m]."""
+motion for each task, the actuator's geometry, the EMG-to-force curve and its inverse.
+Knee angle: flexion [rad], 0 = straight; torques: extension positive [N m]."""
 
 from __future__ import annotations
 
@@ -64,20 +64,34 @@ def task_terms(p, theta, omega, t):
 
 
 @numba.njit(cache=True, error_model="numpy")
-def mount_length(p, theta):
-    """Distance between the actuator's thigh and shank attachments [m] at flexion theta."""
-    a, b, d = p[P_MOUNT_T], p[P_MOUNT_S], p[P_MOUNT_D]
+def attachment_distance(thigh_m, shank_m, offset_m, theta):
+    """Distance [m] between the thigh attachment (offset, thigh_m) in the thigh frame and
+    the shank attachment (offset, -shank_m) in the shank frame, turned by -theta about the
+    knee (flexion theta [rad]; x anterior, y proximal)."""
     c, s = math.cos(theta), math.sin(theta)
-    x = d * c - b * s
-    y = -d * s - b * c
-    return math.hypot(d - x, a - y)
+    x = offset_m * c - shank_m * s
+    y = -offset_m * s - shank_m * c
+    return math.hypot(offset_m - x, thigh_m - y)
+
+
+@numba.njit(cache=True, error_model="numpy")
+def attachment_arm(thigh_m, shank_m, offset_m, theta):
+    """The actuator's moment arm [m] = dL/dtheta: tension T extends the knee by T dL/dtheta."""
+    h = 1e-6
+    longer = attachment_distance(thigh_m, shank_m, offset_m, theta + h)
+    return (longer - attachment_distance(thigh_m, shank_m, offset_m, theta - h)) / (2 * h)
+
+
+@numba.njit(cache=True, error_model="numpy")
+def mount_length(p, theta):
+    """:func:`attachment_distance` of the packed orthosis [m]."""
+    return attachment_distance(p[P_MOUNT_T], p[P_MOUNT_S], p[P_MOUNT_D], theta)
 
 
 @numba.njit(cache=True, error_model="numpy")
 def moment_arm(p, theta):
-    """The actuator's moment arm [m] = dL/dtheta: tension T extends the knee by T dL/dtheta."""
-    h = 1e-6
-    return (mount_length(p, theta + h) - mount_length(p, theta - h)) / (2 * h)
+    """:func:`attachment_arm` of the packed orthosis [m]."""
+    return attachment_arm(p[P_MOUNT_T], p[P_MOUNT_S], p[P_MOUNT_D], theta)
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -106,12 +120,6 @@ def inverse_force(f, a, f_max):
     if abs(a) < 1e-6:
         return y
     return math.log1p(y * math.expm1(a)) / a
-
-
-@numba.njit(cache=True, error_model="numpy")
-def quantise(value, step, low, high):
-    """ADC reading: the nearest multiple of ``step``, clipped to [low, high]."""
-    return min(max(round(value / step) * step, low), high)
 
 
 @numba.njit(cache=True, error_model="numpy")

@@ -4,9 +4,9 @@ exoskeleton paper, unless another source is named)."""
 
 from __future__ import annotations
 
-import math
-
 from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+from myodrive.exo import laws
 
 
 class _Params(BaseModel):
@@ -83,11 +83,13 @@ class OrthosisParams(_Params):
 
     def length_m(self, flexion_rad: float) -> float:
         """Distance between the two attachments [m] at knee flexion [rad]."""
-        a, b, d = self.thigh_mount_m, self.shank_mount_m, self.mount_offset_m
-        # thigh point (d, a); shank point (d, -b) turned by -flexion about the knee
-        c, s = math.cos(flexion_rad), math.sin(flexion_rad)
-        x, y = d * c - b * s, -d * s - b * c
-        return math.hypot(d - x, a - y)
+        geometry = (self.thigh_mount_m, self.shank_mount_m, self.mount_offset_m)
+        return float(laws.attachment_distance(*geometry, flexion_rad))
+
+    def moment_arm_m(self, flexion_rad: float) -> float:
+        """The actuator's moment arm [m] (dL/dtheta; negative: pushing extends)."""
+        geometry = (self.thigh_mount_m, self.shank_mount_m, self.mount_offset_m)
+        return float(laws.attachment_arm(*geometry, flexion_rad))
 
 
 class WearerParams(_Params):

@@ -14,6 +14,7 @@ import math
 import numba
 import numpy as np
 
+from myodrive.adc import quantise
 from myodrive.insect.layout import (
     F_ANGLE,
     F_ANGLE_MEAS,
@@ -57,7 +58,7 @@ from myodrive.insect.layout import (
     X_SPK,
     X_TH,
 )
-from myodrive.insect.physics import bell, gaussian, quantise
+from myodrive.insect.physics import bell, gaussian
 from myodrive.insect.transform import (
     COL_CONTROLLER_GAIN,
     COL_INPUT_GAIN,

@@ -99,10 +99,3 @@ def bell(seed: np.uint64, tick: int, channel: int) -> float:
 def gaussian(seed: np.uint64, tick: int, channel: int) -> float:
     """One standard normal number for (seed, tick, channel) (see :func:`gaussian_pair`)."""
     return gaussian_pair(seed, tick, channel)[0]
-
-
-@numba.njit(cache=True, error_model="numpy")
-def quantise(value: float, step: float, low: float, high: float) -> float:
-    """ADC reading: nearest multiple of ``step``, clipped to [low, high]."""
-    reading = round(value / step) * step
-    return min(max(reading, low), high)
