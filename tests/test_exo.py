@@ -261,8 +261,9 @@ def test_the_calibration_session_fits_the_torque_without_knowing_the_truth():
     its own (the controller never sees the wearer's)."""
     from myodrive.exo.calibrate import calibrate, session_data
 
-    calibration, model = calibrate(seed=0)
-    assert model.score(*session_data(seed=0)) > 0.98
+    calibration, model, session_r2 = calibrate(seed=0)
+    assert session_r2 == pytest.approx(model.score(*session_data(seed=0)))
+    assert session_r2 > 0.98
     assert model.score(*session_data(seed=5)) > 0.95
     truth = WearerParams()
     assert truth.true_curvature != calibration.A

@@ -95,9 +95,9 @@ def calibrate(
     wearer: WearerParams | None = None,
     orthosis: OrthosisParams | None = None,
     seed: int = 0,
-) -> tuple[Calibration, Myoprocessor]:
-    """Run the session and fit the myoprocessor; returns the controller's calibration and
-    the fitted model (its ``score`` on :func:`session_data` is the calibration's R^2)."""
+) -> tuple[Calibration, Myoprocessor, float]:
+    """Run the session and fit the myoprocessor; returns the controller's calibration, the
+    fitted model and its R^2 on the session's torque."""
     envelopes, angle, torque = session_data(wearer, orthosis, seed)
     model = Myoprocessor(list(MUSCLES)).fit(envelopes, angle, torque)
     calibration = Calibration(
@@ -105,4 +105,4 @@ def calibrate(
         f_max_n=tuple(float(v) for v in model.f_max_),  # type: ignore[arg-type]
         s_max_mv=tuple(float(v) for v in model.s_max_),  # type: ignore[arg-type]
     )
-    return calibration, model
+    return calibration, model, model.score(envelopes, angle, torque)

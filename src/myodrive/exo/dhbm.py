@@ -96,7 +96,7 @@ def predict_steps(
     if fs <= 0 or horizon_s <= 0:
         raise ParameterError("fs and horizon_s must be > 0")
     predicted = np.full(theta.size, np.nan)
-    speed = np.gradient(theta) * fs
+    speed = np.zeros(theta.size)
     speed[1:] = np.diff(theta) * fs  # causal: the last two samples
     for k in range(1, theta.size):
         predicted[k] = model.forward(theta[k], speed[k], torque[k], horizon_s)[0]

@@ -15,11 +15,10 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from myodrive.errors import ParameterError
-from myodrive.exo.calibrate import calibrate, session_data
+from myodrive.exo.calibrate import calibrate
 from myodrive.exo.model import MUSCLES, Calibration
 from myodrive.exo.runner import Fault, Run, Setup, simulate
 from myodrive.myo.calibration import Myoprocessor
-from myodrive.recording import FloatArray
 
 METHODS = ("dfc", "dhbm")
 
@@ -39,11 +38,6 @@ def load_calibration(path: Path) -> Calibration:
         f_max_n=tuple(float(model.f_max_[i]) for i in index),  # type: ignore[arg-type]
         s_max_mv=tuple(float(model.s_max_[i]) for i in index),  # type: ignore[arg-type]
     )
-
-
-def _session_envelopes(seed: int) -> tuple[FloatArray, float, FloatArray]:
-    """The calibration session's 100 Hz envelopes, knee angle [rad] and smoothed torque."""
-    return session_data(seed=seed)
 
 
 def metrics(run: Run) -> dict[str, float | None]:
@@ -87,9 +81,8 @@ def run_experiment(
     source = "given file"
     session_r2 = None
     if calibration is None:  # the paper's isometric session on the wearer, then hidden truth
-        calibration, fitted = calibrate(seed=seed)
+        calibration, _, session_r2 = calibrate(seed=seed)
         source = "simulated isometric session"
-        session_r2 = fitted.score(*_session_envelopes(seed))
 
     def setup(level: float, injected: tuple[Fault, ...]) -> Setup:
         return Setup(

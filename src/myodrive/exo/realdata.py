@@ -23,6 +23,7 @@ from myodrive.errors import RecordingError
 from myodrive.exo.dhbm import OpenChain, predict_steps
 from myodrive.io.uci_lower_limb import load_uci_txt
 from myodrive.myo.calibration import Myoprocessor
+from myodrive.myo.validation import r2, rmse
 from myodrive.preprocess import Envelope, OffsetRemoval
 from myodrive.recording import FloatArray
 
@@ -54,12 +55,6 @@ def repetitions(flexion: FloatArray, fs: float) -> list[tuple[int, int]]:
     if active[-1]:
         stops.append(active.size)
     return [(a, b) for a, b in zip(starts, stops, strict=True) if b - a >= 0.3 * fs]
-
-
-def _r2(measured: FloatArray, predicted: FloatArray) -> float:
-    return float(
-        1 - np.sum((measured - predicted) ** 2) / np.sum((measured - measured.mean()) ** 2)
-    )
 
 
 def evaluate_file(
@@ -97,7 +92,7 @@ def evaluate_file(
         "repetitions": len(reps),
         "calibration_repetitions": (len(reps) + 1) // 2,
         "torque_r2_calibration": float(myo.score(env[:, :split], theta[:split], torque[:split])),
-        "torque_r2_test": _r2(torque[test], emg_torque),
+        "torque_r2_test": r2(torque[test], emg_torque),
         "samples_sha1": recordings["emg"].metadata.get("samples_sha1"),
     }
     th = np.degrees(theta[test])
@@ -114,9 +109,9 @@ def evaluate_file(
         key = f"{round(1000 * ahead / RATE_HZ)}ms"
         result[key] = {
             name: {
-                "rmse_deg": float(np.sqrt(np.mean((target - guess) ** 2))),
-                "r2": _r2(target, guess),
-                "r2_change": _r2(target - now, guess - now),
+                "rmse_deg": rmse(target, guess),
+                "r2": r2(target, guess),
+                "r2_change": r2(target - now, guess - now),
             }
             for name, guess in candidates.items()
         }

@@ -111,13 +111,15 @@ def check_channels(
             )
 
 
-def _r2(measured: FloatArray, predicted: FloatArray) -> float:
+def r2(measured: FloatArray, predicted: FloatArray) -> float:
+    """Coefficient of determination of ``predicted`` against ``measured``."""
     return float(
         1 - np.sum((measured - predicted) ** 2) / np.sum((measured - measured.mean()) ** 2)
     )
 
 
-def _rmse(measured: FloatArray, predicted: FloatArray) -> float:
+def rmse(measured: FloatArray, predicted: FloatArray) -> float:
+    """Root mean square difference, in the signals' unit."""
     return float(np.sqrt(np.mean((measured - predicted) ** 2)))
 
 
@@ -166,12 +168,12 @@ def validate(
             train = Prepared(data.envelopes[:, ~test], data.torque[~test], data.trial[~test])
             cross[test] = _fit_predict(kind, train, data.envelopes[:, test], s_max, muscles)
         report[kind] = {
-            "r2": _r2(data.torque, fitted),
-            "rmse_Nm": _rmse(data.torque, fitted),
-            "r2_cv": _r2(data.torque, cross),
-            "rmse_cv_Nm": _rmse(data.torque, cross),
+            "r2": r2(data.torque, fitted),
+            "rmse_Nm": rmse(data.torque, fitted),
+            "r2_cv": r2(data.torque, cross),
+            "rmse_cv_Nm": rmse(data.torque, cross),
         }
         for trial in signs:  # within one hold: only the ramp and the drift to explain
             inside = data.trial == trial
-            report[kind][f"r2_cv_within_{trial}"] = _r2(data.torque[inside], cross[inside])
+            report[kind][f"r2_cv_within_{trial}"] = r2(data.torque[inside], cross[inside])
     return report
