@@ -275,3 +275,14 @@ def test_the_experiment_is_calibrated_by_the_session(step_experiment):
     assert calib["source"] == "simulated isometric session"
     assert calib["session_torque_r2"] > 0.98
     assert step_experiment["rms_target_error_deg"] is None  # DFC has no body-model target
+
+
+@pytest.mark.parametrize("a", [-4.0, -1.0, 0.0, 1e-9, 2.5])
+def test_the_compiled_force_curve_is_the_myoprocessors(a):
+    """The 1 kHz tick's scalar EMG-to-force law equals myodrive.myo.force's array law."""
+    from myodrive.myo.force import emg_to_force
+
+    s = np.linspace(0.0, 0.7, 15)
+    expected = emg_to_force(s, 0.7, a, 1500.0)
+    got = [laws.force(v, 0.7, a, 1500.0) for v in s]
+    np.testing.assert_allclose(got, expected, rtol=1e-6, atol=1e-9)
