@@ -11,6 +11,7 @@ import pytest
 from myodrive import io
 from myodrive.errors import FileFormatError, TruncatedFileError
 from myodrive.io.dynamometry import load_dynamometry_workbook, read_demographics
+from myodrive.io.labels import LabelWarning
 from myodrive.io.myo import load_myo_dataset
 from myodrive.io.uci_lower_limb import load_uci_txt
 from tests.conftest import data_path
@@ -161,9 +162,15 @@ def test_nan_padded_short_trial_is_reported(tmp_path, rng):
     trimmed = {t.name: t for t in load_dynamometry_workbook(path, trim_missing=True)}
     assert trimmed["TA"].n_samples == 40 and trimmed["TA"].metadata["trimmed_padding_samples"] == 10
     bad = force.copy()
-    bad[5, 0] = np.nan
-    with pytest.raises(FileFormatError, match="NaN inside"):
-        load_dynamometry_workbook(write_workbook(tmp_path / "ID 8.xlsx", bad, emg))
+    bad[5, 0] = np.nan  # a hole inside the VL trial's force: that trial only is refused
+    with pytest.warns(LabelWarning, match="NaN inside the trial; trial VL skipped"):
+        kept = load_dynamometry_workbook(write_workbook(tmp_path / "ID 8.xlsx", bad, emg))
+    assert [t.name for t in kept] == ["BF", "TA", "GL"]
+    assert "NaN inside" in kept[0].metadata["skipped_trials"]["VL"]
+    bad[:, 1:] = np.nan
+    emg["EMG_VL"][:] = 0.0
+    with pytest.raises(FileFormatError, match="no readable trial"):
+        load_dynamometry_workbook(write_workbook(tmp_path / "ID 7.xlsx", bad, emg))
 
 
 def test_every_myo_file():

@@ -2,13 +2,19 @@
 
 Biometrics DataLOG MWX8 export: a header of ``File Name:`` and one ``Channel k: 'NAME', N
 values, engineering units: U, ...`` line per channel (optionally a ``Digitals combined``
-line), a blank line, then tab-separated rows: RF, BF, VM, ST [mV] and FX knee angle [deg],
-optionally a 6th digital event column. EMG is sampled at 1000 Hz.
+line), a blank line, then tab-separated rows: RF, BF, VM, ST [mV] and FX knee angle [deg]
+in the files at hand (names, order and count vary between exports), optionally a digital
+event column. EMG is sampled at 1000 Hz.
 
 Quirks handled (see the data set's README):
 
-- CRLF, bare CR or LF line ends; channel numbering that does not start at 1;
-- Spanish channel names in the A files, mapped to the English labels;
+- CRLF, bare CR or LF line ends; UTF-8 (with or without a byte-order mark), Windows
+  cp1252 or Latin-1 text; channel numbering that does not start at 1;
+- channel names as other subjects' exports write them (Spanish names in the A files,
+  case, prefixes such as ``EMG``, abbreviations, typos): matched by the rule of
+  :mod:`myodrive.io.labels`, never against a fixed list; the goniometer found by name or
+  unit wherever its column is;
+- a measured goniometer rate of zero, above the EMG rate or not dividing it: refused;
 - the goniometer logged at 50 Hz and interpolated by the logger to 1000 Hz (header says
   "extrapolated from 50 to 1000 samples per second"): the angle is returned as its own
   Recording at its native 50 Hz (every 20th logged row, so its length is the declared
@@ -26,49 +32,83 @@ from __future__ import annotations
 
 import hashlib
 import re
+from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import Literal
 
 import numpy as np
 
 from myodrive.errors import FileFormatError, ParameterError, TruncatedFileError
-from myodrive.io._common import existing_file, read_text_lines
+from myodrive.io._common import existing_file
+from myodrive.io.labels import MissingChannelError, matcher
 from myodrive.recording import Recording
+from myodrive.units import convert, parse_unit, quantity
 
 EMG_RATE_HZ = 1000.0
 SOURCE = "UCI EMG Dataset in Lower Limb (Sanchez & Sotelo), CC BY 4.0"
-
-CHANNEL_NAMES = {
-    "RF": "RF",
-    "BF": "BF",
-    "VM": "VM",
-    "ST": "ST",
-    "FX": "FX",
-    "Recto Femoral": "RF",
-    "Biceps Femoral": "BF",
-    "Vasto Medial": "VM",
-    "EMG Semitendinoso": "ST",
-    "Semitendinoso": "ST",
-    "Flexo-Extension": "FX",
-    "Flexo-Extensión": "FX",
-}
-EMG_LABELS = ("RF", "BF", "VM", "ST")
+ANGLE = "FX"
+ENCODINGS = ("utf-8-sig", "cp1252", "latin-1")
+_LINE_BREAK = re.compile(r"\r\n|\r|\n")
 _CHANNEL_LINE = re.compile(
     r"^Channel\s+(?P<number>\d+):\s*'(?P<name>[^']*)',\s*(?P<count>\d+)\s+values,\s*"
     r"engineering units:\s*(?P<unit>[^,]*)(?P<rest>.*)$"
 )
-_UPSAMPLED = re.compile(r"extrapolated from (?P<src>\d+(?:\.\d+)?) to (?P<dst>\d+(?:\.\d+)?)")
+_UPSAMPLED = re.compile(
+    r"extrapolated from (?P<src>[-+]?\d+(?:\.\d+)?(?:[eE][-+]?\d+)?) to "
+    r"(?P<dst>[-+]?\d+(?:\.\d+)?(?:[eE][-+]?\d+)?)"
+)
 _GLUED = re.compile(r"^\s*(-?\d+(?:\.\d*)?(?:[eE][-+]?\d+)?)[A-Za-z]+\s*$")
+_MAX_COUNT = 10**9  # declared values per channel: more than any logger's memory
 
 
 def looks_like_uci(path: Path) -> bool:
-    """True when the file starts with the DataLOG export's ``File Name:`` line."""
+    """True when the file starts with the DataLOG export's ``File Name:`` line (after an
+    optional UTF-8 byte-order mark)."""
     with path.open("rb") as handle:
-        return handle.read(10).startswith(b"File Name:")
+        head = handle.read(13)
+    return head.removeprefix(b"\xef\xbb\xbf").startswith(b"File Name:")
 
 
-def _parse_header(lines: list[str], path: Path) -> tuple[list[dict[str, object]], bool, int]:
-    if not lines[0].startswith("File Name:"):
+def _decode(path: Path) -> tuple[list[str], str]:
+    """The file's lines and the encoding that read it: UTF-8, else Windows cp1252, else
+    Latin-1 (which reads any bytes)."""
+    raw = path.read_bytes()
+    for encoding in ENCODINGS:
+        try:
+            text = raw.decode(encoding)
+        except UnicodeDecodeError:
+            continue
+        lines = _LINE_BREAK.split(text)
+        if lines and lines[-1] == "":
+            lines.pop()
+        return lines, encoding
+    raise AssertionError("latin-1 decodes any bytes")  # pragma: no cover
+
+
+def _native_rate(rest: str, line: int, path: Path) -> float:
+    upsampled = _UPSAMPLED.search(rest)
+    if upsampled is None:
+        return EMG_RATE_HZ
+    native, logged = float(upsampled.group("src")), float(upsampled.group("dst"))
+    where = f"line {line}: 'extrapolated from {upsampled.group('src')} to {upsampled.group('dst')}'"
+    if logged != EMG_RATE_HZ:
+        raise FileFormatError(path, f"{where}: logged rate must be {EMG_RATE_HZ:g}, the EMG rate")
+    if not 0 < native <= logged:
+        raise FileFormatError(
+            path, f"{where}: the measured rate must lie in (0, {logged:g}] samples per second"
+        )
+    factor = logged / native
+    if abs(factor - round(factor)) > 1e-9 * factor:
+        raise FileFormatError(
+            path, f"{where}: {logged:g} is not a whole multiple of {native:g} samples per second"
+        )
+    return native
+
+
+def _parse_header(
+    lines: list[str], path: Path, aliases: Mapping[str, Iterable[str]] | str | Path | None
+) -> tuple[list[dict[str, object]], bool, int]:
+    if not lines or not lines[0].startswith("File Name:"):
         raise FileFormatError(path, "missing header: the first line is not 'File Name: ...'")
     channels: list[dict[str, object]] = []
     has_digital = False
@@ -77,17 +117,16 @@ def _parse_header(lines: list[str], path: Path) -> tuple[list[dict[str, object]]
         line = lines[index].strip()
         match = _CHANNEL_LINE.match(line)
         if match:
-            name = match.group("name").strip()
-            if name not in CHANNEL_NAMES:
-                raise FileFormatError(path, f"line {index + 1}: unknown channel name {name!r}")
-            upsampled = _UPSAMPLED.search(match.group("rest"))
+            count = int(match.group("count"))
+            if count > _MAX_COUNT:
+                raise FileFormatError(path, f"line {index + 1}: {count} values is not plausible")
+            written_unit = match.group("unit").strip()
             channels.append(
                 {
-                    "label": CHANNEL_NAMES[name],
-                    "name": name,
-                    "count": int(match.group("count")),
-                    "unit": match.group("unit").strip(),
-                    "native_hz": float(upsampled.group("src")) if upsampled else EMG_RATE_HZ,
+                    "name": match.group("name").strip(),
+                    "count": count,
+                    "unit": parse_unit(written_unit) or written_unit,
+                    "native_hz": _native_rate(match.group("rest"), index + 1, path),
                 }
             )
         elif line.startswith("Digitals combined"):
@@ -97,10 +136,37 @@ def _parse_header(lines: list[str], path: Path) -> tuple[list[dict[str, object]]
         index += 1
     if index == len(lines):
         raise TruncatedFileError(path, "the header is not followed by a blank line and data")
-    labels = [str(c["label"]) for c in channels]
-    if labels != [*EMG_LABELS, "FX"]:
-        raise FileFormatError(path, f"expected channels RF, BF, VM, ST, FX, found {labels}")
+    if not channels:
+        raise FileFormatError(path, "the header declares no 'Channel k: ...' line")
+    names = [str(c["name"]) for c in channels]
+    matches = matcher(aliases).match_all(names, source=path.name)
+    for channel, found in zip(channels, matches, strict=True):
+        channel["label"], channel["how"] = found.label, found.how
     return channels, has_digital, index + 1
+
+
+def _angle_position(channels: list[dict[str, object]], path: Path) -> int:
+    """The goniometer's column: the channel matched to FX, else the one in degrees."""
+    by_label = [i for i, c in enumerate(channels) if c["label"] == ANGLE]
+    by_unit = [i for i, c in enumerate(channels) if quantity(str(c["unit"])) == "angle"]
+    found = by_label or by_unit
+    if len(found) != 1:
+        names = [c["name"] for c in channels]
+        problem = "no goniometer channel" if not found else "several goniometer channels"
+        raise MissingChannelError(
+            f"{path}: {problem} among {names}: the knee angle must be labelled like "
+            "'Flexo-Extension'/'FX' (or be the one channel in degrees)"
+        )
+    emg = [c for i, c in enumerate(channels) if i != found[0]]
+    if not emg:
+        raise MissingChannelError(f"{path}: the header declares no EMG channel")
+    counts = {int(str(c["count"])) for c in emg}
+    if len(counts) != 1:
+        raise FileFormatError(path, f"EMG channels declare different counts {sorted(counts)}")
+    labels = [str(c["label"]) for c in channels]
+    if len(set(labels)) != len(labels):
+        raise FileFormatError(path, f"channel labels repeat: {labels}")
+    return found[0]
 
 
 def _parse_cell(
@@ -110,73 +176,66 @@ def _parse_cell(
     if not text:
         return np.nan
     try:
-        return float(text)
+        value = float(text)
     except ValueError:
-        pass
-    if _GLUED.match(text):
-        corrupt.append({"line": line_number, "column": column, "text": text})
-        return np.nan
-    raise ValueError(f"line {line_number}, column {column}: {text!r} is not a number")
+        if _GLUED.match(text):
+            corrupt.append({"line": line_number, "column": column, "text": text})
+            return np.nan
+        raise ValueError(f"line {line_number}, column {column}: {text!r} is not a number") from None
+    if not np.isfinite(value):
+        raise ValueError(f"line {line_number}, column {column}: {text!r} is not a finite number")
+    return value
 
 
 def load_uci_txt(
-    path: str | Path, *, goniometer: Literal["native", "logged"] = "native"
+    path: str | Path,
+    *,
+    goniometer: Literal["native", "logged"] = "native",
+    aliases: Mapping[str, Iterable[str]] | str | Path | None = None,
 ) -> list[Recording]:
     """Read one DataLOG text file into an EMG Recording and a goniometer Recording.
+
+    Channel names are matched to canonical labels by the rule of
+    :mod:`myodrive.io.labels` (``'Recto Femoral'``, ``'EMG RF'`` and ``'rf'`` all give
+    ``RF``); a name that matches nothing is kept as written, with a warning. The
+    goniometer is the channel matched to ``FX`` (or the only one in degrees), wherever its
+    column; every other channel is EMG, converted to mV when its unit is a voltage.
 
     Parameters
     ----------
     path
-        A ``<k>N<ex>.txt`` or ``<k>A<ex>.txt`` file.
+        A ``<k>N<ex>.txt`` or ``<k>A<ex>.txt`` file, in UTF-8, Windows cp1252 or Latin-1.
     goniometer
         ``"native"``: the angle at the rate it was measured (50 Hz where the header says
         it was upsampled); ``"logged"``: every logged row at 1000 Hz.
+    aliases
+        Extra channel aliases: a mapping canonical -> names, or a TOML file.
 
     Returns
     -------
     list of Recording
-        ``emg`` (RF, BF, VM, ST [mV] at 1000 Hz, exactly the declared number of rows),
-        ``goniometer`` (FX [deg]) and, when present, ``digital`` (event code).
+        ``emg`` (EMG [mV] at 1000 Hz in the file's column order, exactly the declared
+        number of rows), ``goniometer`` (FX [deg]) and, when present, ``digital`` (event
+        code). ``metadata["label_matches"]`` says how each header name was read.
 
     Raises
     ------
-    FileFormatError, TruncatedFileError
-        Missing or malformed header, non-numeric cells, fewer rows than declared.
+    FileFormatError, TruncatedFileError, MissingChannelError
+        Missing or malformed header, implausible rates, non-numeric cells, rows with
+        missing fields, fewer rows than declared, no goniometer channel.
     """
     if goniometer not in ("native", "logged"):
         raise ParameterError(f"goniometer must be 'native' or 'logged', got {goniometer!r}")
     file = existing_file(path)
-    lines = read_text_lines(file, encoding="latin-1")
-    channels, has_digital, first = _parse_header(lines, file)
-    width = 6 if has_digital else 5
-    emg_rows: list[list[float]] = []
-    angle: list[float] = []
-    digital: list[float] = []
-    corrupt: list[dict[str, object]] = []
-    for offset, line in enumerate(lines[first:]):
-        if not line.strip():
-            continue
-        number = first + offset + 1
-        cells = line.split("\t")
-        if len(cells) > width:
-            raise FileFormatError(file, f"line {number} has {len(cells)} fields, expected {width}")
-        cells += [""] * (width - len(cells))
-        try:
-            values = [_parse_cell(c, number, i + 1, corrupt) for i, c in enumerate(cells)]
-        except ValueError as exc:
-            raise FileFormatError(file, str(exc)) from None
-        present = [bool(c.strip()) for c in cells[:4]]
-        if all(present):
-            if len(angle) > len(emg_rows) + 1:
-                raise FileFormatError(file, f"line {number}: EMG resumes after angle-only rows")
-            emg_rows.append(values[:4])
-        elif any(present):
-            raise FileFormatError(file, f"line {number}: only some EMG fields are filled")
-        if cells[4].strip():
-            angle.append(values[4])
-        if has_digital and cells[5].strip():
-            digital.append(values[5])
-    declared = int(str(channels[0]["count"]))
+    lines, encoding = _decode(file)
+    channels, has_digital, first = _parse_header(lines, file, aliases)
+    angle_at = _angle_position(channels, file)
+    emg_at = [i for i in range(len(channels)) if i != angle_at]
+    width = len(channels) + (1 if has_digital else 0)
+    rows, corrupt = _read_rows(lines, first, width, emg_at, angle_at, file)
+    emg_rows, angle, digital = rows
+    emg_channels = [channels[i] for i in emg_at]
+    declared = int(str(emg_channels[0]["count"]))
     if len(emg_rows) < declared:
         raise TruncatedFileError(file, f"{len(emg_rows)} EMG rows, the header declares {declared}")
     if len(emg_rows) > declared:
@@ -184,38 +243,83 @@ def load_uci_txt(
     base: dict[str, object] = {
         "source": SOURCE,
         "file": file.name,
+        "encoding": encoding,
         "header_names": [c["name"] for c in channels],
+        "label_matches": {str(c["name"]): [c["label"], c["how"]] for c in channels},
         "samples_sha1": hashlib.sha1("\n".join(lines[first:]).encode()).hexdigest(),
     }
     if corrupt:
         base["corrupt_cells"] = corrupt
-    emg_data = np.asarray(emg_rows, dtype=np.float64).T
+    emg_data, units = _emg_in_mv(np.asarray(emg_rows, dtype=np.float64).T, emg_channels)
     emg = Recording(
         data=emg_data,
         fs=EMG_RATE_HZ,
-        labels=EMG_LABELS,
-        units=tuple(str(c["unit"]) for c in channels[:4]),
+        labels=tuple(str(c["label"]) for c in emg_channels),
+        units=units,
         name="emg",
         metadata=base,
         missing_allowed=bool(np.isnan(emg_data).any()),
     )
-    return [
-        emg,
-        _goniometer(angle, channels[4], goniometer, base, file),
-        *(
-            [
-                Recording(
-                    data=np.asarray(digital),
-                    fs=EMG_RATE_HZ,
-                    labels=("DIG",),
-                    name="digital",
-                    metadata=base,
-                )
-            ]
-            if has_digital
-            else []
-        ),
-    ]
+    result = [emg, _goniometer(angle, channels[angle_at], goniometer, base, file)]
+    if has_digital:
+        result.append(
+            Recording(
+                data=np.asarray(digital),
+                fs=EMG_RATE_HZ,
+                labels=("DIG",),
+                name="digital",
+                metadata=base,
+            )
+        )
+    return result
+
+
+def _emg_in_mv(
+    data: np.ndarray, channels: list[dict[str, object]]
+) -> tuple[np.ndarray, tuple[str, ...]]:
+    units = []
+    for row, channel in zip(data, channels, strict=True):
+        unit = str(channel["unit"])
+        if quantity(unit) == "voltage":
+            row[:] = convert(row, unit, "mV")
+            unit = "mV"
+        units.append(unit)
+    return data, tuple(units)
+
+
+def _read_rows(
+    lines: list[str], first: int, width: int, emg_at: list[int], angle_at: int, file: Path
+) -> tuple[tuple[list[list[float]], list[float], list[float]], list[dict[str, object]]]:
+    emg_rows: list[list[float]] = []
+    angle: list[float] = []
+    digital: list[float] = []
+    corrupt: list[dict[str, object]] = []
+    data_lines = [(first + k + 1, line) for k, line in enumerate(lines[first:]) if line.strip()]
+    for position, (number, line) in enumerate(data_lines):
+        cells = line.split("\t")
+        if len(cells) > width or (len(cells) < width and position < len(data_lines) - 1):
+            raise FileFormatError(
+                file,
+                f"line {number} has {len(cells)} fields, expected {width}: a field is missing "
+                "or extra (only the last row may be shorter)",
+            )
+        cells += [""] * (width - len(cells))
+        try:
+            values = [_parse_cell(c, number, i + 1, corrupt) for i, c in enumerate(cells)]
+        except ValueError as exc:
+            raise FileFormatError(file, str(exc)) from None
+        present = [bool(cells[i].strip()) for i in emg_at]
+        if all(present):
+            if len(angle) > len(emg_rows) + 1:
+                raise FileFormatError(file, f"line {number}: EMG resumes after angle-only rows")
+            emg_rows.append([values[i] for i in emg_at])
+        elif any(present):
+            raise FileFormatError(file, f"line {number}: only some EMG fields are filled")
+        if cells[angle_at].strip():
+            angle.append(values[angle_at])
+        if width > len(emg_at) + 1 and cells[-1].strip():
+            digital.append(values[-1])
+    return (emg_rows, angle, digital), corrupt
 
 
 def _goniometer(
@@ -234,11 +338,14 @@ def _goniometer(
     expected = declared if rate == native_hz else declared * factor
     if data.size < expected:
         raise TruncatedFileError(file, f"{data.size} angle samples, the header declares {expected}")
+    unit = str(channel["unit"])
+    if quantity(unit) == "angle" and unit != "deg":
+        data, unit = convert(data, unit, "deg"), "deg"
     return Recording(
         data=data,
         fs=rate,
-        labels=("FX",),
-        units=(str(channel["unit"]),),
+        labels=(str(channel["label"]),),
+        units=(unit,),
         name="goniometer",
         metadata=metadata,
         missing_allowed=bool(np.isnan(data).any()),

@@ -1,0 +1,128 @@
+"""The label-matching rule: normalisation, aliases, abbreviations, near misses, user
+aliases, and the errors a command gives when a channel is missing."""
+
+import warnings
+
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from myodrive.errors import FileFormatError, MyodriveError, ParameterError
+from myodrive.io.labels import (
+    DEFAULT_ALIASES,
+    AmbiguousLabelError,
+    LabelWarning,
+    MissingChannelError,
+    fold,
+    load_aliases,
+    matcher,
+    normalise,
+    split_unit,
+)
+from myodrive.units import convert, parse_unit
+
+CASES = {
+    # written -> (canonical, stage)
+    "RF": ("RF", "exact"),
+    "rf": ("RF", "normalised"),
+    "EMG RF": ("RF", "normalised"),
+    "RF_EMG_R": ("RF", "normalised"),
+    "Channel 3 - RF": ("RF", "normalised"),
+    "Recto Femoral": ("RF", "alias"),
+    "RECTO FEMORAL DERECHO": ("RF", "alias"),
+    "M. rectus femoris (left)": ("RF", "alias"),
+    "Flexo-Extensión": ("FX", "alias"),
+    "Knee angle [deg]": ("FX", "alias"),
+    "Vastus Lateralis": ("VL", "alias"),
+    "EMG_LG": ("GL", "alias"),
+    "Rect. Fem.": ("RF", "alias"),
+    "Semitend.": ("ST", "abbreviation"),
+    "Tibialis Ant": ("TA", "abbreviation"),
+    "Biceps Femorsi": ("BF", "near"),
+    "Vasto Medail": ("VM", "near"),
+    "semitendinoso_": ("ST", "alias"),
+}
+
+
+@pytest.mark.parametrize(("written", "expected"), CASES.items())
+def test_rule_stages(written, expected):
+    found = matcher().match(written)
+    assert (found.canonical, found.how) == expected
+
+
+def test_fold_and_units():
+    assert fold("  Flexo-Extensión ") == "flexo extension"
+    assert split_unit("RF [mV]") == ("RF", "mV")
+    assert split_unit("RF (uV)") == ("RF", "uV")
+    assert split_unit("knee_deg") == ("knee", "deg")
+    assert split_unit("VM (R)") == ("VM (R)", None)  # a side marker is not a unit
+    assert parse_unit("µV") == "uV" and parse_unit("Degrees") == "deg"
+    np.testing.assert_allclose(convert(np.array([1.0, 2.0]), "mV", "uV"), [1000.0, 2000.0])
+    np.testing.assert_allclose(convert(np.array([180.0]), "deg", "rad"), [np.pi])
+    with pytest.raises(ParameterError, match="cannot convert"):
+        convert(np.ones(2), "mV", "deg")
+    with pytest.raises(ParameterError, match="unknown unit"):
+        convert(np.ones(2), "furlong", "mV")
+
+
+def test_short_labels_are_never_near_matched_against_every_name():
+    # VM and VL are one edit apart: a two-letter typo must not pick one of them
+    assert matcher().match("VX").canonical is None
+    # ... but among a short explicit list of candidates it is matched, with one edit
+    assert matcher().match("VK", ["force", "VL", "BF", "TA", "GL"]).canonical == "VL"
+
+
+def test_ties_are_not_matched():
+    # "gastrocnemius" alone abbreviates both the lateral and the medial head
+    assert matcher().match("Gastrocnemius").canonical is None
+
+
+def test_unmatched_label_is_kept_with_a_warning_and_duplicates_refused():
+    with pytest.warns(LabelWarning, match="'Sensor 7' matches none"):
+        found = matcher().match_all(["RF", "Sensor 7"])
+    assert [m.label for m in found] == ["RF", "Sensor 7"]
+    with pytest.warns(LabelWarning, match="read as 'BF'"):
+        matcher().match_all(["Biceps Femorsi"])
+    with pytest.raises(AmbiguousLabelError, match="both match 'RF'"):
+        matcher().match_all(["RF", "Recto Femoral"])
+
+
+def test_user_aliases_from_a_mapping_and_a_toml_file(tmp_path):
+    assert matcher().match("quadriceps 1").canonical is None
+    assert matcher({"RF": ["quadriceps 1"]}).match("Quadriceps-1").canonical == "RF"
+    toml = tmp_path / "aliases.toml"
+    toml.write_text('[aliases]\nlevator = ["muscle 180", "M180"]\nnew_muscle = "nm x"\n')
+    custom = matcher(toml)
+    assert custom.match("Muscle 180").canonical == "levator"
+    assert custom.match("NM-X").canonical == "new_muscle"
+    assert load_aliases(toml)["new_muscle"] == ["nm x"]
+    toml.write_text("aliases = 3\n")
+    with pytest.raises(FileFormatError, match=r"\[aliases\] table"):
+        matcher(toml)
+    toml.write_text("[aliases\n")
+    with pytest.raises(FileFormatError, match="not a TOML"):
+        matcher(toml)
+    with pytest.raises(ParameterError, match="given for both"):
+        matcher({"VM": ["rf"]})
+
+
+def test_missing_channel_names_the_muscle_the_file_and_the_closest():
+    labels = ["Recto Femoral", "Biceps", "Vasto Medial"]
+    assert matcher().find(labels, "RF") == 0
+    with pytest.raises(MissingChannelError) as info:
+        matcher().find(labels, "ST")
+    message = str(info.value)
+    assert "'ST'" in message and "Recto Femoral" in message
+
+
+@given(st.text(max_size=40))
+def test_any_text_matches_or_not_without_error(text):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", LabelWarning)
+        try:
+            found = matcher().match_all([text])
+        except MyodriveError:
+            return
+    assert found[0].canonical is None or found[0].canonical in DEFAULT_ALIASES
+    assert isinstance(normalise(text), str)
