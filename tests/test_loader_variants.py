@@ -183,10 +183,10 @@ def test_uci_refusals_say_what_to_change(tmp_path, real):
     header, rows = real
     no_angle = [[n, "Sensor" if k == 4 else name, r.replace("units: deg", "units: mV")]
                 for k, (n, name, r) in enumerate(header)]  # fmt: skip
-    with pytest.raises(MissingChannelError, match="no goniometer channel.*'FX'"):
+    with pytest.raises(MissingChannelError, match=r"no goniometer channel.*'FX'"):
         _load(tmp_path, _text(no_angle, rows))
     twice = [[n, "RF" if k == 1 else name, r] for k, (n, name, r) in enumerate(header)]
-    with pytest.raises(MyodriveError, match="both match 'RF'|repeat"):
+    with pytest.raises(MyodriveError, match=r"both match 'RF'|repeat"):
         _load(tmp_path, _text(twice, rows))
     short = [list(r) for r in rows]
     del short[100][2]  # a field missing in the middle: never padded into the next column
