@@ -252,10 +252,31 @@ def test_dhbm_validate_on_the_real_trials(tmp_path, capsys):
         str(tmp_path),
     )
     assert code in (0, None)
-    results = json.loads((tmp_path / "d.json").read_text())
-    assert len(results) == 7  # 8 sen files, 1Nsen and 2Nsen the same recording
-    assert all("error" not in r for r in results)
+    run = json.loads((tmp_path / "d.json").read_text())
+    assert len(run["files"]) == 7  # 8 sen files, 1Nsen and 2Nsen the same recording
+    assert run["duplicates"] == ["2Nsen.txt"] and run["skipped"] == []
     assert (tmp_path / "dhbm_1Nsen.png").stat().st_size > 20_000
+
+
+def test_dhbm_validate_skips_what_it_cannot_read_and_says_so(tmp_path, capsys):
+    source = data_path("uci_lower_limb", "N_TXT", "3Nsen.txt").read_bytes()
+    folder = tmp_path / "study"
+    folder.mkdir()
+    (folder / "3Nsen.txt").write_bytes(source)
+    (folder / "7Nsen.txt").write_bytes(source[: len(source) // 2])  # cut short
+    renamed = source.replace(b"'FX'", b"'Sensor'").replace(b"units: deg", b"units: mV")
+    (folder / "8Nsen.txt").write_bytes(renamed)  # no goniometer channel
+    (folder / "9Nsen.txt").write_bytes(b"\x00\x01 not a DataLOG export")
+    code, _, err = call(capsys, "dhbm-validate", str(folder), "--out", str(tmp_path / "d.json"))
+    assert code == 3
+    run = json.loads((tmp_path / "d.json").read_text())
+    assert [r["file"] for r in run["files"]] == ["3Nsen.txt"]
+    reasons = {s["file"]: s for s in run["skipped"]}
+    assert set(reasons) == {"7Nsen.txt", "8Nsen.txt", "9Nsen.txt"}
+    assert reasons["7Nsen.txt"]["error"] == "TruncatedFileError"
+    assert "no goniometer channel" in reasons["8Nsen.txt"]["reason"]
+    assert "skipped 8Nsen.txt" in " ".join(err.split())
+    assert "1 file(s) used, 3 skipped" in " ".join(err.split())
 
 
 def test_exo_reads_a_myoprocessor_calibration(tmp_path, capsys):

@@ -83,26 +83,27 @@ def dhbm_validate(
     figures: Annotated[
         Path | None, typer.Option("--figures", help="Folder for a figure per file.")
     ] = None,
-) -> None:
+) -> int:
     """The Dynamic Human Body Model on the UCI sitting leg-extension trials: calibrate on
     the first half of each file's repetitions, predict the knee angle 20 and 100 ms ahead
-    on the rest; RMSE and R^2 against holding the angle and constant-speed extrapolation."""
+    on the rest; RMSE and R^2 against holding the angle and constant-speed extrapolation.
+
+    A file that cannot be read or evaluated is skipped and listed with its reason (also in
+    the JSON's "skipped"); the exit code is then 3 (0: every file used, 2: an error)."""
     from rich.table import Table
 
     from myodrive.exo.realdata import evaluate_folder
+    from myodrive.io.folders import EXIT_SKIPPED
 
     if not folder.is_dir():
         raise FileNotFoundError(f"{folder}: no such folder")
-    results = evaluate_folder(folder, figures)
-    if not results:
+    run = evaluate_folder(folder, figures)
+    if not run["files"] and not run["skipped"]:
         raise ParameterError(f"{folder}: no *sen.txt files")
     table = Table(
         "file", "horizon", "DHBM rmse [deg]", "hold", "constant speed", "DHBM R^2 of change"
     )
-    for r in results:
-        if "error" in r:
-            table.add_row(r["file"], "-", r["error"], "", "", "")
-            continue
+    for r in run["files"]:
         for horizon in ("20ms", "100ms"):
             h = r[horizon]
             table.add_row(
@@ -114,7 +115,13 @@ def dhbm_validate(
                 f"{h['dhbm']['r2_change']:.2f}",
             )
     Console().print(table)
+    if run["duplicates"]:
+        console.print(f"same samples as a file above, counted once: {run['duplicates']}")
+    for skipped in run["skipped"]:
+        console.print(f"skipped {skipped['file']}: {skipped['reason']}")
+    console.print(f"{run['files_used']} file(s) used, {run['files_skipped']} skipped")
     if out is not None:
         out.parent.mkdir(parents=True, exist_ok=True)
-        out.write_text(json.dumps(results, indent=2))
+        out.write_text(json.dumps(run, indent=2))
         console.print(f"wrote {out}")
+    return EXIT_SKIPPED if run["skipped"] else 0

@@ -21,6 +21,7 @@ from scipy.signal import savgol_filter
 
 from myodrive.errors import RecordingError
 from myodrive.exo.dhbm import OpenChain, predict_steps
+from myodrive.io.folders import run_over_files
 from myodrive.io.uci_lower_limb import load_uci_txt
 from myodrive.myo.calibration import Myoprocessor
 from myodrive.myo.validation import r2, rmse
@@ -156,21 +157,31 @@ def _figure(
     plt.close(fig)
 
 
-def evaluate_folder(folder: str | Path, figures: Path | None = None) -> list[dict[str, Any]]:
+def evaluate_folder(folder: str | Path, figures: Path | None = None) -> dict[str, Any]:
     """:func:`evaluate_file` for every ``*sen.txt`` under ``folder``, each recording once
     (the data set holds some under two names), with a figure per file into ``figures``
-    if given; a file that cannot be evaluated is reported with its reason instead."""
-    results, seen = [], set()
-    for path in sorted(Path(folder).rglob("*sen.txt")):
-        try:
-            figure = None if figures is None else figures / f"dhbm_{path.stem}.png"
-            result = evaluate_file(path, figure=figure)
-        except RecordingError as exc:
-            results.append({"file": path.name, "error": str(exc)})
-            continue
+    if given. A file that cannot be read or evaluated is skipped with its reason; the run
+    finishes the rest.
+
+    Returns
+    -------
+    dict
+        ``files`` (one result per recording used), ``duplicates`` (files holding the same
+        samples as one already used), ``skipped`` (file, reason, error type),
+        ``files_used``, ``files_skipped`` and ``warnings`` (per file).
+    """
+
+    def one(path: Path) -> dict[str, Any]:
+        figure = None if figures is None else figures / f"dhbm_{path.stem}.png"
+        return evaluate_file(path, figure=figure)
+
+    run = run_over_files(sorted(Path(folder).rglob("*sen.txt")), one)
+    results, duplicates, seen = [], [], set()
+    for path, result in run.results:
         digest = result["samples_sha1"]
         if digest is not None and digest in seen:
+            duplicates.append(path.name)
             continue
         seen.add(digest)
         results.append(result)
-    return results
+    return {"files": results, "duplicates": duplicates, **run.summary()}
