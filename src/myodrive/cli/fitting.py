@@ -31,8 +31,28 @@ TRANSFORMS = {
 def fit(
     out: Annotated[Path, typer.Option("--out", help="Run folder (log, trajectories, figures).")],
     data: Annotated[
-        str, typer.Option("--data", help="Data set (cockroach-ctr).")
+        str,
+        typer.Option(
+            "--data",
+            help="cockroach-ctr (built in), or a file with the animal's levator and depressor "
+            "EMG (any format myodrive reads: .csv with a 'time_s,<label> [unit],...' header, "
+            ".h5, .edf, .c3d, ...), and its CTr angle unless --angle is given. Channels are "
+            "found by label (levator: 'Lev', 'levator [mV]', ...; depressor: 'Dep', 'Ds', "
+            "...), never by column; units from the header ('[mV]', '_uV'): V/mV/uV, deg/rad "
+            "converted, none refused. EMG >= 2.5 kHz; the angle at any rate (resampled to "
+            "250 Hz).",
+        ),
     ] = "cockroach-ctr",
+    angle: Annotated[
+        str | None,
+        typer.Option("--angle", help="A file holding the angle, when not in the --data file."),
+    ] = None,
+    levator: Annotated[
+        str | None, typer.Option(help="The levator EMG's label in the file (default: by rule).")
+    ] = None,
+    depressor: Annotated[
+        str | None, typer.Option(help="The depressor EMG's label in the file (default: by rule).")
+    ] = None,
     reference: Annotated[str, typer.Option(help="full or quarter.")] = "quarter",
     transform: Annotated[
         str, typer.Option(help="standard, pulse or dynamic-exhaust.")
@@ -66,6 +86,9 @@ def fit(
         seed=seed,
         data=data,
         iterations=iterations,
+        angle=angle or "",
+        levator=levator or "",
+        depressor=depressor or "",
     )
     settings.check()
     total = WARMUP + 2 + budget

@@ -32,7 +32,7 @@ from myodrive.fitting.runlog import EvaluationLog, LoggedEvaluation
 from myodrive.insect.data import InsectData, default_data, prepare
 from myodrive.insect.figures import full_duty_share
 from myodrive.insect.plant import SimulatedRobot
-from myodrive.io import read
+from myodrive.insect.source import load_animal
 from myodrive.recording import FloatArray
 
 BUILTIN = "cockroach-ctr"
@@ -52,6 +52,9 @@ class FitSettings:
     noise: bool = True
     data: str = "cockroach-ctr"
     iterations: int = PAPER_ITERATIONS
+    angle: str = ""
+    levator: str = ""
+    depressor: str = ""
 
     def check(self) -> None:
         """Refuse settings out of range, with the option named."""
@@ -65,19 +68,25 @@ class FitSettings:
             raise ParameterError("budget and iterations must be >= 1")
         if self.data != BUILTIN and not Path(self.data).is_file():
             raise FileNotFoundError(f"--data {self.data}: neither {BUILTIN} nor a file")
+        if self.angle and not Path(self.angle).is_file():
+            raise FileNotFoundError(f"--angle {self.angle}: no such file")
+        if self.data == BUILTIN and (self.angle or self.levator or self.depressor):
+            raise ParameterError("--angle, --levator and --depressor need --data FILE")
 
 
-def load_data(source: str) -> InsectData:
-    """The built-in data, or a recording file holding a 2-channel EMG (levator, depressor)
-    and a 1-channel angle at the animal's rates, run through the paper's preprocessing."""
-    if source == BUILTIN:
+def load_data(settings: FitSettings) -> InsectData:
+    """The built-in data, or the user's files (:func:`myodrive.insect.source.load_animal`:
+    levator and depressor EMG by label, the angle from the same or another file, units
+    converted) run through the paper's preprocessing."""
+    if settings.data == BUILTIN:
         return default_data()
-    recordings = read(source)
-    emg = [r for r in recordings if r.n_channels == 2]
-    angle = [r for r in recordings if r.n_channels == 1]
-    if len(emg) != 1 or len(angle) != 1:
-        raise FileFormatError(source, "needs one 2-channel EMG and one 1-channel angle recording")
-    return prepare(emg[0], angle[0])
+    emg, angle = load_animal(
+        settings.data,
+        settings.angle or None,
+        levator=settings.levator or None,
+        depressor=settings.depressor or None,
+    )
+    return prepare(emg, angle)
 
 
 def step_maxima_differences(
@@ -198,7 +207,7 @@ def run_fit(
         raise FileFormatError(out, "holds a run already: pass --resume, or choose another --out")
     saved.write_text(json.dumps(asdict(settings), indent=2))
     started = time.perf_counter()
-    data = load_data(settings.data)
+    data = load_data(settings)
     runner = _Runner(out, settings, data, progress, remote)
     space = runner.plant.space
     start = space.initial
