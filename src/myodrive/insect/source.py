@@ -24,6 +24,8 @@ from __future__ import annotations
 from collections.abc import Iterable, Mapping
 from pathlib import Path
 
+import numpy as np
+
 from myodrive.errors import FileFormatError, ParameterError
 from myodrive.io import read
 from myodrive.io.labels import (
@@ -91,7 +93,9 @@ def _channel(rec: Recording, label: str, target: str, name: str, source: str) ->
     return Recording(data, rec.fs, (name,), (target,), t0=rec.t0, name=name)
 
 
-def _angle(recordings: list[Recording], labels: LabelMatcher, source: str, given: str | None):
+def _angle(
+    recordings: list[Recording], labels: LabelMatcher, source: str, given: str | None
+) -> tuple[Recording, str]:
     try:
         return _find(recordings, "CTr", given, labels, source)
     except MissingChannelError:
@@ -157,7 +161,7 @@ def load_animal(
             f"low-passed 224/279.5 Hz) needs at least {MIN_EMG_RATE_HZ:.0f} Hz"
         )
     emg = Recording(
-        [lev.data[0], dep.data[0]],
+        np.vstack([lev.data, dep.data]),
         lev.fs,
         ("levator", "depressor"),
         ("mV", "mV"),
