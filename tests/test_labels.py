@@ -126,3 +126,15 @@ def test_any_text_matches_or_not_without_error(text):
             return
     assert found[0].canonical is None or found[0].canonical in DEFAULT_ALIASES
     assert isinstance(normalise(text), str)
+
+
+def test_canonical_labels_of_a_recording():
+    from myodrive.io.labels import canonical_labels
+    from myodrive.recording import Recording
+
+    rec = Recording(np.zeros((3, 5)), 1000.0, ("Vastus Lateralis", "EMG BF", "Sensor"))
+    with pytest.warns(LabelWarning, match="'Sensor' matches none"):
+        renamed = canonical_labels(rec)
+    assert renamed.labels == ("VL", "BF", "Sensor")
+    assert renamed.metadata["written_labels"] == ["Vastus Lateralis", "EMG BF", "Sensor"]
+    assert canonical_labels(renamed.select(["VL", "BF"])).labels == ("VL", "BF")

@@ -8,6 +8,7 @@ group, and combining them needs an explicit resample
 
 from __future__ import annotations
 
+import difflib
 import math
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
@@ -158,8 +159,11 @@ class Recording:
         try:
             return self.labels.index(label)
         except ValueError:
+            folded = {x.casefold(): x for x in self.labels}
+            close = [folded[c] for c in difflib.get_close_matches(label.casefold(), folded)]
+            hint = f"; closest: {close}" if close else ""
             raise ChannelError(
-                f"no channel {label!r} in {self.name!r}; channels are {list(self.labels)}"
+                f"no channel {label!r} in {self.name!r}; channels are {list(self.labels)}{hint}"
             ) from None
 
     def channel(self, label: str) -> FloatArray:

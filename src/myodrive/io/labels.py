@@ -43,6 +43,7 @@ from typing import Literal
 
 from myodrive.errors import ChannelError, FileFormatError, ParameterError
 from myodrive.io.label_aliases import DEFAULT_ALIASES, NOISE_WORDS
+from myodrive.recording import Recording
 from myodrive.units import parse_unit
 
 
@@ -366,3 +367,25 @@ DEFAULT_MATCHER = LabelMatcher()
 def matcher(aliases: Mapping[str, Iterable[str]] | str | Path | None = None) -> LabelMatcher:
     """The default matcher, extended by ``aliases`` (a mapping or a TOML file) if given."""
     return DEFAULT_MATCHER.extended(aliases)
+
+
+def canonical_labels(
+    recording: Recording,
+    among: Iterable[str] | None = None,
+    aliases: Mapping[str, Iterable[str]] | str | Path | None = None,
+) -> Recording:
+    """``recording`` with each label replaced by its canonical name where the rule finds
+    one (``"Vastus Lateralis [uV]"`` -> ``"VL"``); unmatched labels are kept, with a
+    warning. The labels as written go to ``metadata["written_labels"]``.
+
+    Raises
+    ------
+    AmbiguousLabelError
+        Two labels match the same canonical name.
+    """
+    found = matcher(aliases).match_all(list(recording.labels), among, source=recording.name)
+    labels = tuple(m.label for m in found)
+    if labels == recording.labels:
+        return recording
+    metadata = {**recording.metadata, "written_labels": list(recording.labels)}
+    return recording.replace(labels=labels, metadata=metadata)
