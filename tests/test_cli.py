@@ -297,3 +297,30 @@ def test_exo_reads_a_myoprocessor_calibration(tmp_path, capsys):
     bad.write_text(json.dumps({"muscles": {"RF": muscles["RF"]}}))
     code, _, err = call(capsys, "exo", "--out", str(out), "--calibration", str(bad))
     assert code == 2 and "missing ['VL', 'ST']" in err
+
+
+def _modules_after(code: str) -> set[str]:
+    import subprocess
+    import sys
+
+    script = f"import sys\n{code}\nprint('MODULES', *sorted(sys.modules))"
+    done = subprocess.run(
+        [sys.executable, "-c", script], capture_output=True, text=True, check=True
+    )
+    last = done.stdout.strip().splitlines()[-1].split()
+    assert last[0] == "MODULES"
+    return {name.split(".")[0] for name in last[1:]}
+
+
+HEAVY = {"numpy", "scipy", "pandas", "h5py", "numba", "matplotlib", "optuna", "cma", "ezc3d",
+         "pyedflib"}  # fmt: skip
+
+
+def test_the_command_line_starts_without_heavy_modules():
+    helping = _modules_after(
+        "from myodrive.cli.main import app\ntry:\n    app(['--help'])\nexcept SystemExit:\n    pass"
+    )
+    assert not HEAVY & helping, HEAVY & helping
+    path = data_path("uci_lower_limb", "N_TXT", "1Nsen.txt")
+    reading = _modules_after(f"from myodrive import io\nio.read({str(path)!r})")
+    assert "numpy" in reading and not (HEAVY - {"numpy"}) & reading

@@ -8,14 +8,6 @@ from typing import Annotated
 
 import typer
 from rich.console import Console
-from rich.progress import (
-    BarColumn,
-    MofNCompleteColumn,
-    Progress,
-    TextColumn,
-    TimeElapsedColumn,
-    TimeRemainingColumn,
-)
 
 from myodrive.errors import ParameterError
 
@@ -73,6 +65,15 @@ def fit(
 ) -> None:
     """The paper's protocol: diagnostic, 10 warm-up evaluations, the optimiser, diagnostic
     again; every evaluation logged durably so --resume continues after a crash."""
+    from rich.progress import (
+        BarColumn,
+        MofNCompleteColumn,
+        Progress,
+        TextColumn,
+        TimeElapsedColumn,
+        TimeRemainingColumn,
+    )
+
     from myodrive.fitting.protocol import WARMUP, FitSettings, run_fit
     from myodrive.fitting.report import write_report
 

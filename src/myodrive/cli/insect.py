@@ -5,14 +5,15 @@ from __future__ import annotations
 import json
 import tomllib
 from pathlib import Path
-from typing import Annotated, Any
+from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 from rich.console import Console
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
 from myodrive.errors import ParameterError
-from myodrive.insect.transform import KIND_CODE, ParameterSpace, TransformKind
+
+if TYPE_CHECKING:
+    from myodrive.insect.transform import TransformKind
 
 console = Console(stderr=True)
 
@@ -21,6 +22,8 @@ KindOpt = Annotated[str, typer.Option("--transform", help="standard, pulse or dy
 
 
 def _kind(value: str) -> TransformKind:
+    from myodrive.insect.transform import KIND_CODE
+
     if value not in KIND_CODE:
         raise ParameterError(f"--transform must be one of {sorted(KIND_CODE)}, got {value!r}")
     return value  # type: ignore[return-value]
@@ -59,6 +62,14 @@ def demo(
 ) -> None:
     """The insect paper on the built-in cockroach data: a search with the default optimiser
     (CMA-ES), figures like the paper's Fig. 4, 5/6 and 7, and summary.json."""
+    from rich.progress import (
+        BarColumn,
+        MofNCompleteColumn,
+        Progress,
+        TextColumn,
+        TimeElapsedColumn,
+    )
+
     from myodrive.insect.experiment import run_demo
 
     if budget < 1:
@@ -92,6 +103,8 @@ def read_params(path: Path, kind: str | None) -> tuple[TransformKind, list[float
         raw = tomllib.loads(path.read_text(encoding="utf-8"))
     except tomllib.TOMLDecodeError as exc:
         raise ParameterError(f"{path}: not valid TOML ({exc})") from exc
+    from myodrive.insect.transform import ParameterSpace
+
     chosen = _kind(kind or str(raw.pop("transform", "standard")))
     values = raw.get("params", raw)
     space = ParameterSpace.of(chosen)

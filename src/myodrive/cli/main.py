@@ -11,17 +11,20 @@ from __future__ import annotations
 import json
 import sys
 from pathlib import Path
-from typing import Annotated, Any
+from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 from rich.console import Console
-from rich.table import Table
 from typer.exceptions import Abort, Exit, TyperException
 
-from myodrive import datasets, io
+from myodrive import datasets
 from myodrive.errors import MyodriveError, ParameterError
-from myodrive.preprocess import Pipeline
-from myodrive.recording import Recording
+
+if TYPE_CHECKING:
+    from myodrive.recording import Recording
+
+# Heavy modules (numpy, scipy, h5py, numba, matplotlib, ...) are imported by the commands
+# that use them, so that `myodrive --help` and `myodrive info FILE` start quickly.
 
 app = typer.Typer(
     name="myodrive",
@@ -46,6 +49,8 @@ FsOpt = Annotated[
 
 def load(spec: str, name: str | None = None, fs: float | None = None) -> list[Recording]:
     """Recordings from a path or ``builtin:NAME``, optionally only the one called ``name``."""
+    from myodrive import io
+
     if datasets.is_builtin(spec):
         recordings = datasets.load_builtin(spec)
     else:
@@ -67,6 +72,8 @@ def info(
     fs: FsOpt = None,
 ) -> None:
     """Describe the recordings in a file: rate, length, channels, units, missing samples."""
+    from rich.table import Table
+
     recordings = load(path, fs=fs)
     if as_json:
         print(json.dumps({"path": path, "recordings": [rec.summary() for rec in recordings]}))
@@ -99,6 +106,8 @@ def convert(
     fs: FsOpt = None,
 ) -> None:
     """Convert between formats (CSV, HDF5, C3D, EDF+, BDF+)."""
+    from myodrive import io
+
     recordings = load(source, name, fs)
     written = io.write(recordings, target)
     console.print(f"wrote {len(recordings)} recording(s) to {written}")
@@ -114,6 +123,9 @@ def preprocess(
     fs: FsOpt = None,
 ) -> None:
     """Apply a TOML pipeline to every recording (or the one named) and write the result."""
+    from myodrive import io
+    from myodrive.preprocess import Pipeline
+
     if not pipeline.is_file():
         raise FileNotFoundError(f"{pipeline}: no such pipeline file")
     steps = Pipeline.from_toml(pipeline)

@@ -4,13 +4,15 @@ from __future__ import annotations
 
 import tomllib
 from pathlib import Path
-from typing import Annotated, Any
+from typing import TYPE_CHECKING, Annotated, Any
 
-import numpy as np
 import typer
 from rich.console import Console
 
 from myodrive.errors import ParameterError
+
+if TYPE_CHECKING:
+    import numpy as np
 
 console = Console(stderr=True)
 
@@ -45,6 +47,8 @@ def calibrate(
 ) -> None:
     """Calibrate the myoprocessor (tables + bounded least squares) on isometric trials and
     write the calibration, per-trial scores and a figure beside it."""
+    import numpy as np
+
     from myodrive import io
     from myodrive.myo import validation
     from myodrive.myo.calibration import Myoprocessor
@@ -92,6 +96,7 @@ def calibrate(
 
 def _figure(model: Any, data: Any, predicted: np.ndarray, path: Path) -> None:
     import matplotlib
+    import numpy as np
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -127,6 +132,8 @@ def predict(
 ) -> None:
     """Apply a calibration: EMG envelopes -> muscle forces -> knee torque, one recording per
     input recording that holds the calibrated channels (100 Hz)."""
+    import numpy as np
+
     from myodrive import io
     from myodrive.myo.calibration import Myoprocessor
     from myodrive.preprocess import Envelope, OffsetRemoval

@@ -13,19 +13,21 @@ location of the real recordings that live beside the project.
 
 from __future__ import annotations
 
+import importlib
 import os
-from collections.abc import Callable
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-from myodrive.datasets.cockroach import cockroach_ctr
-from myodrive.datasets.sample import sample_emg
 from myodrive.errors import ParameterError
-from myodrive.recording import Recording
+
+if TYPE_CHECKING:
+    from myodrive.recording import Recording
 
 PREFIX = "builtin:"
-BUILTIN: dict[str, Callable[[], list[Recording]]] = {
-    "cockroach-ctr": cockroach_ctr,
-    "sample-emg": sample_emg,
+# name -> (module, function): imported on first use, so naming a data set costs nothing
+BUILTIN: dict[str, tuple[str, str]] = {
+    "cockroach-ctr": ("myodrive.datasets.cockroach", "cockroach_ctr"),
+    "sample-emg": ("myodrive.datasets.sample", "sample_emg"),
 }
 DEFAULT = "cockroach-ctr"
 
@@ -40,7 +42,9 @@ def load_builtin(spec: str) -> list[Recording]:
     name = spec[len(PREFIX) :] if is_builtin(spec) else spec
     if name not in BUILTIN:
         raise ParameterError(f"unknown built-in data set {name!r}; known: {sorted(BUILTIN)}")
-    return BUILTIN[name]()
+    module, function = BUILTIN[name]
+    recordings: list[Recording] = getattr(importlib.import_module(module), function)()
+    return recordings
 
 
 def shared_data_dir() -> Path:

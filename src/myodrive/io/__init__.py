@@ -19,24 +19,16 @@ trial (a workbook). :func:`read_one` returns a single one.
 
 from __future__ import annotations
 
+import importlib
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from myodrive.errors import FileFormatError, UnknownFormatError
 from myodrive.io._common import existing_file
-from myodrive.io.c3d_format import read_c3d, write_c3d
-from myodrive.io.csv_format import read_csv, write_csv
-from myodrive.io.dynamometry import (
-    load_dynamometry_workbook,
-    looks_like_dynamometry,
-    read_demographics,
-)
-from myodrive.io.edf_format import read_edf, write_edf
-from myodrive.io.hdf5_format import read_hdf5, write_hdf5
-from myodrive.io.myo import load_myo_csv, load_myo_dataset, looks_like_myo
-from myodrive.io.uci_lower_limb import load_uci_txt, looks_like_uci
-from myodrive.recording import Recording
+
+if TYPE_CHECKING:
+    from myodrive.recording import Recording
 
 __all__ = [
     "FORMATS",
@@ -50,18 +42,27 @@ __all__ = [
     "write",
 ]
 
-Reader = Callable[..., list[Recording]]
-Writer = Callable[[list[Recording], Path], Path]
+Reader = Callable[..., "list[Recording]"]
+Writer = Callable[["list[Recording]", Path], Path]
 
-FORMATS: dict[str, tuple[Reader, Writer | None]] = {
-    "csv": (read_csv, write_csv),
-    "myo": (load_myo_csv, None),
-    "hdf5": (read_hdf5, write_hdf5),
-    "c3d": (read_c3d, write_c3d),
-    "edf": (read_edf, lambda recs, path: write_edf(recs, path, kind="edf")),
-    "bdf": (read_edf, lambda recs, path: write_edf(recs, path, kind="bdf")),
-    "uci": (load_uci_txt, None),
-    "dynamometry": (load_dynamometry_workbook, None),
+# format -> (module, reader, writer or None, writer keywords). A format's module (and its
+# library: h5py, ezc3d, pyedflib, pandas) is imported only when a file of it is used.
+FORMATS: dict[str, tuple[str, str, str | None, dict[str, Any]]] = {
+    "csv": ("csv_format", "read_csv", "write_csv", {}),
+    "myo": ("myo", "load_myo_csv", None, {}),
+    "hdf5": ("hdf5_format", "read_hdf5", "write_hdf5", {}),
+    "c3d": ("c3d_format", "read_c3d", "write_c3d", {}),
+    "edf": ("edf_format", "read_edf", "write_edf", {"kind": "edf"}),
+    "bdf": ("edf_format", "read_edf", "write_edf", {"kind": "bdf"}),
+    "uci": ("uci_lower_limb", "load_uci_txt", None, {}),
+    "dynamometry": ("dynamometry", "load_dynamometry_workbook", None, {}),
+}
+_PUBLIC = {
+    "load_dynamometry_workbook": "dynamometry",
+    "read_demographics": "dynamometry",
+    "load_myo_csv": "myo",
+    "load_myo_dataset": "myo",
+    "load_uci_txt": "uci_lower_limb",
 }
 _EXTENSIONS = {
     ".csv": "csv",
@@ -75,6 +76,34 @@ _EXTENSIONS = {
 }
 
 
+def _module(name: str) -> Any:
+    return importlib.import_module(f"myodrive.io.{name}")
+
+
+def __getattr__(name: str) -> Any:
+    if name in _PUBLIC:
+        return getattr(_module(_PUBLIC[name]), name)
+    raise AttributeError(f"module 'myodrive.io' has no attribute {name!r}")
+
+
+def _reader(format: str) -> Reader:
+    module, reader, _, _ = FORMATS[format]
+    function: Reader = getattr(_module(module), reader)
+    return function
+
+
+def _writer(format: str) -> Writer | None:
+    module, _, writer, keywords = FORMATS[format]
+    if writer is None:
+        return None
+    function = getattr(_module(module), writer)
+    return lambda recordings, path: function(recordings, path, **keywords)
+
+
+def _looks_like(module: str, test: str, path: Path) -> bool:
+    return bool(getattr(_module(module), test)(path))
+
+
 def _format_for(path: Path, format: str | None, reading: bool) -> str:
     if format is not None:
         if format not in FORMATS:
@@ -86,11 +115,15 @@ def _format_for(path: Path, format: str | None, reading: bool) -> str:
             path,
             f"unknown extension {path.suffix or '(none)'!r}; known: {sorted(_EXTENSIONS)}",
         )
-    if reading and name == "csv" and looks_like_myo(path):
+    if reading and name == "csv" and _looks_like("myo", "looks_like_myo", path):
         return "myo"
-    if reading and name == "uci" and not looks_like_uci(path):
+    if reading and name == "uci" and not _looks_like("uci_lower_limb", "looks_like_uci", path):
         raise UnknownFormatError(path, "a .txt file that is not a DataLOG export ('File Name:')")
-    if reading and name == "dynamometry" and not looks_like_dynamometry(path):
+    if (
+        reading
+        and name == "dynamometry"
+        and not _looks_like("dynamometry", "looks_like_dynamometry", path)
+    ):
         raise UnknownFormatError(
             path, "an .xlsx file without the DNM sheet of a dynamometry workbook"
         )
@@ -119,13 +152,15 @@ def read(path: str | Path, *, format: str | None = None, **options: Any) -> list
     """
     folder = Path(path)
     if folder.is_dir():
-        if format in (None, "myo") and any(looks_like_myo(p) for p in folder.iterdir()):
-            return load_myo_dataset(folder)
+        myo = _module("myo")
+        if format in (None, "myo") and any(myo.looks_like_myo(p) for p in folder.iterdir()):
+            recordings: list[Recording] = myo.load_myo_dataset(folder)
+            return recordings
         raise UnknownFormatError(
             folder, "a folder; only a folder of Myo gesture files is read whole"
         )
     file = existing_file(path)
-    reader, _ = FORMATS[_format_for(file, format, reading=True)]
+    reader = _reader(_format_for(file, format, reading=True))
     try:
         return reader(file, **options)
     except TypeError as exc:
@@ -160,12 +195,14 @@ def write(
     FileFormatError
         The format cannot hold what is asked (several rates in one CSV, NaN in EDF, ...).
     """
+    from myodrive.recording import Recording
+
     file = Path(path)
     items = [recordings] if isinstance(recordings, Recording) else list(recordings)
     if not items:
         raise FileFormatError(file, "nothing to write")
     name = _format_for(file, format, reading=False)
-    writer = FORMATS[name][1]
+    writer = _writer(name)
     if writer is None:
         raise UnknownFormatError(file, f"the {name} format is read only")
     if not file.parent.exists():

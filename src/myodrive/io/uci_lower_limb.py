@@ -250,7 +250,7 @@ def load_uci_txt(
     }
     if corrupt:
         base["corrupt_cells"] = corrupt
-    emg_data, units = _emg_in_mv(np.asarray(emg_rows, dtype=np.float64).T, emg_channels)
+    emg_data, units = _emg_in_mv(np.ascontiguousarray(emg_rows.T), emg_channels)
     emg = Recording(
         data=emg_data,
         fs=EMG_RATE_HZ,
@@ -287,16 +287,35 @@ def _emg_in_mv(
     return data, tuple(units)
 
 
+def _full_block(split: list[list[str]], width: int) -> np.ndarray | None:
+    """The leading rows with every field filled, parsed at once (None when a cell is not a
+    finite number: the row-by-row reader then names it)."""
+    full = 0
+    for cells in split:
+        if len(cells) != width or "" in cells:
+            break
+        full += 1
+    try:
+        block = np.array(split[:full], dtype=np.float64).reshape(full, width)
+    except ValueError:
+        return None
+    return block if np.isfinite(block).all() else None
+
+
 def _read_rows(
     lines: list[str], first: int, width: int, emg_at: list[int], angle_at: int, file: Path
-) -> tuple[tuple[list[list[float]], list[float], list[float]], list[dict[str, object]]]:
+) -> tuple[tuple[np.ndarray, np.ndarray, np.ndarray], list[dict[str, object]]]:
+    """EMG rows (n, channels), logged angle and digital samples, and the corrupt cells."""
+    data_lines = [(first + k + 1, line) for k, line in enumerate(lines[first:]) if line.strip()]
+    split = [line.split("\t") for _, line in data_lines]
+    block = _full_block(split, width)
+    start = 0 if block is None else block.shape[0]
     emg_rows: list[list[float]] = []
     angle: list[float] = []
     digital: list[float] = []
     corrupt: list[dict[str, object]] = []
-    data_lines = [(first + k + 1, line) for k, line in enumerate(lines[first:]) if line.strip()]
-    for position, (number, line) in enumerate(data_lines):
-        cells = line.split("\t")
+    for position in range(start, len(split)):
+        number, cells = data_lines[position][0], split[position]
         if len(cells) > width or (len(cells) < width and position < len(data_lines) - 1):
             raise FileFormatError(
                 file,
@@ -319,15 +338,21 @@ def _read_rows(
             angle.append(values[angle_at])
         if width > len(emg_at) + 1 and cells[-1].strip():
             digital.append(values[-1])
-    return (emg_rows, angle, digital), corrupt
+    head = np.empty((0, width)) if block is None else block
+    emg = np.vstack(
+        [head[:, emg_at], np.asarray(emg_rows, dtype=np.float64).reshape(-1, len(emg_at))]
+    )
+    gonio = np.concatenate([head[:, angle_at], np.asarray(angle, dtype=np.float64)])
+    extra = head[:, -1] if width > len(emg_at) + 1 else np.empty(0)
+    return (emg, gonio, np.concatenate([extra, np.asarray(digital, dtype=np.float64)])), corrupt
 
 
 def _goniometer(
-    angle: list[float], channel: dict[str, object], mode: str, base: dict[str, object], file: Path
+    angle: np.ndarray, channel: dict[str, object], mode: str, base: dict[str, object], file: Path
 ) -> Recording:
     native_hz = float(str(channel["native_hz"]))
     declared = int(str(channel["count"]))
-    logged = np.asarray(angle, dtype=np.float64)
+    logged = angle
     factor = round(EMG_RATE_HZ / native_hz)
     metadata = {**base, "native_rate_hz": native_hz, "logged_rate_hz": EMG_RATE_HZ}
     if mode == "logged" or factor == 1:
