@@ -53,7 +53,7 @@ def main() -> None:
     if args.file is not None:
         commands[f"myodrive info {args.file.name}"] = [*cli, "info", str(args.file)]
     times: dict[str, list[float]] = {name: [] for name in commands}
-    for name, command in commands.items():
+    for command in commands.values():
         _time(command)  # warm the file cache
     for _ in range(args.runs):
         for name, command in commands.items():
