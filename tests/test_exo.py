@@ -255,6 +255,30 @@ def test_dhbm_step_is_the_open_chain_model_and_runs_at_100_hz():
         Setup(method="magic").packed()
 
 
+def test_the_body_models_other_generalised_force_enters_its_acceleration():
+    """The DHBM's held contact force (flexing) moves the predicted angle: from rest, by
+    tau / M x t^2 / 2 to the order of the step, and as an independent integration of
+    ``M th'' + bias = gravity - torque - c th' + other`` says."""
+    from scipy.integrate import solve_ivp
+
+    from myodrive.exo import kernel
+
+    p = Setup(task="step", method="dhbm").packed()
+    theta, horizon, other = float(p[layout.P_TH_START]), 0.02, 30.0
+    alone = laws.simulate_knee(p, theta, 0.0, 0.0, 0.0, horizon, 1e9)[0]
+    pushed = laws.simulate_knee(p, theta, 0.0, 0.0, other, horizon, 1e9)[0]
+    inertia = laws.task_terms(p, theta, 0.0, 1e9)[0]
+    assert pushed - alone == pytest.approx(other / inertia * horizon**2 / 2, rel=0.02)
+
+    def rhs(_t, y):
+        m, bias, gravity, _ = laws.task_terms(p, y[0], y[1], 1e9)
+        return [y[1], (gravity - bias - p[layout.P_DAMP] * y[1] + other) / m]
+
+    exact = solve_ivp(rhs, (0.0, horizon), [theta, 0.0], rtol=1e-12, atol=1e-12).y[0, -1]
+    assert pushed == pytest.approx(exact, abs=1e-9)
+    assert kernel.dhbm_target(p, theta, 0.0, 0.0, other) == pytest.approx(pushed, abs=1e-12)
+
+
 def test_the_calibration_session_fits_the_torque_without_knowing_the_truth():
     """The paper's isometric session on the simulated wearer: the fitted myoprocessor
     explains the session's torque and a new session's (other noise), with parameters of

@@ -145,5 +145,7 @@ def simulate_knee(p, theta, omega, torque, other, duration, t, dt=1e-3):
 
 @numba.njit(cache=True, error_model="numpy")
 def _accel(p, theta, omega, torque, other, t):
+    """Knee acceleration [rad/s^2] of ``M th'' + bias = gravity - torque - c th' + other``
+    (torque extending, other flexing [N m])."""
     inertia, bias, gravity, _ = task_terms(p, theta, omega, t)
-    return (gravity - bias - torque - p[P_DAMP] * omega) / inertia
+    return (gravity - bias - torque - p[P_DAMP] * omega + other) / inertia
