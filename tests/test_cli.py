@@ -217,6 +217,36 @@ def test_calibrate_and_predict_on_a_real_workbook(tmp_path, capsys):
     assert code == 2 and "none of the trials" in err
 
 
+def test_calibrate_scores_are_the_saved_models_with_fixed_parameters(tmp_path, capsys):
+    """With parameters held fixed, the scores written beside the calibration are those of
+    the saved model (recomputed from the file) and of a CV that holds the same values."""
+    from myodrive.myo import validation
+    from myodrive.myo.calibration import Myoprocessor
+
+    workbook = data_path("elderly_dynamometry", "ID 2.xlsx")
+    settings = tmp_path / "muscles.toml"
+    settings.write_text('muscles = ["VL", "BF", "GL"]\n[fixed.VL]\nA = 4.0\nf_max_N = 400.0\n')
+    calib = tmp_path / "calib.json"
+    code, _, err = call(
+        capsys, "calibrate", str(workbook), "--out", str(calib), "--muscles", str(settings)
+    )
+    assert code == 0, err
+    content = json.loads(calib.read_text())
+    assert content["muscles"]["VL"]["A"] == 4.0 and content["muscles"]["VL"]["f_max_N"] == 400.0
+    saved = Myoprocessor.load(calib)
+    trials = io.read(workbook)
+    data = validation.prepare_trials(trials, ("VL", "BF", "GL"), validation.LEVER_M)
+    predicted = saved.predict(data.envelopes, np.radians(content["knee_angle_deg"]))
+    scores = content["trials"]["all"]
+    assert scores["r2"] == pytest.approx(validation.r2(data.torque, predicted), abs=1e-9)
+    assert scores["rmse_Nm"] == pytest.approx(validation.rmse(data.torque, predicted), abs=1e-9)
+    fixed = {"VL": {"A": 4.0, "f_max_N": 400.0}}
+    held = validation.validate(trials, ("VL", "BF", "GL"), fixed=fixed)["tables"]
+    free = validation.validate(trials, ("VL", "BF", "GL"))["tables"]
+    assert scores["r2_cv"] == pytest.approx(held["r2_cv"], abs=1e-12)
+    assert abs(held["r2_cv"] - free["r2_cv"]) > 1e-3  # the fixed values matter here
+
+
 def test_exo_writes_the_figure_and_summary(tmp_path, capsys):
     code, out, _ = call(
         capsys,

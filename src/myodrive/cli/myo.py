@@ -58,22 +58,26 @@ def calibrate(
         raise ParameterError(f"{recording}: none of the trials {list(signs)} found")
     data = validation.prepare_trials(trials, names, lever, signs)
     angle = np.radians(float(settings["knee_angle_deg"]))
-    model = Myoprocessor(list(names), fixed=settings.get("fixed", {}))
+    fixed = settings.get("fixed", {})
+    model = Myoprocessor(list(names), fixed=fixed)
     model.fit(data.envelopes, angle, data.torque)
-    report = validation.validate(trials, names, lever, signs)["tables"]
+    report = validation.validate(trials, names, lever, signs, fixed, float(angle))["tables"]
     predicted = model.predict(data.envelopes, angle)
     scores = {}
     for name in signs:
         inside = data.trial == name
         if inside.any():
             measured = data.torque[inside]
-            residual = measured - predicted[inside]
             scores[name] = {
-                "r2": float(1 - np.sum(residual**2) / np.sum((measured - measured.mean()) ** 2)),
+                "r2": validation.r2(measured, predicted[inside]),
                 "r2_cv": report[f"r2_cv_within_{name}"],
-                "rmse_Nm": float(np.sqrt(np.mean(residual**2))),
+                "rmse_Nm": validation.rmse(measured, predicted[inside]),
             }
-    scores["all"] = {"r2": report["r2"], "r2_cv": report["r2_cv"], "rmse_Nm": report["rmse_Nm"]}
+    scores["all"] = {  # the saved model's own scores; the CV refits with the same fixed values
+        "r2": validation.r2(data.torque, predicted),
+        "r2_cv": report["r2_cv"],
+        "rmse_Nm": validation.rmse(data.torque, predicted),
+    }
     model.save(
         out,
         {
@@ -86,7 +90,7 @@ def calibrate(
     _figure(model, data, predicted, out.with_suffix(".png"))
     console.print(
         f"calibrated {model.muscles} on {model.n_table_entries_} table entries: "
-        f"R^2 {report['r2']:.3f} (blocked CV {report['r2_cv']:.3f}); wrote {out}"
+        f"R^2 {scores['all']['r2']:.3f} (blocked CV {report['r2_cv']:.3f}); wrote {out}"
     )
 
 

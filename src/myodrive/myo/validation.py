@@ -129,14 +129,16 @@ def _fit_predict(
     test_env: FloatArray,
     s_max: FloatArray,
     muscles: tuple[str, ...] = KNEE_MUSCLES,
+    fixed: dict[str, dict[str, float]] | None = None,
+    knee_angle_rad: float = KNEE_ANGLE_RAD,
 ) -> FloatArray:
     if kind == "linear":
         design = np.vstack([train.envelopes, np.ones(train.torque.size)]).T
         weights, *_ = np.linalg.lstsq(design, train.torque, rcond=None)
         return np.asarray(np.vstack([test_env, np.ones(test_env.shape[1])]).T @ weights)
-    model = Myoprocessor(list(muscles), use_tables=kind == "tables")
-    model.fit(train.envelopes, KNEE_ANGLE_RAD, train.torque, s_max=s_max)
-    return model.predict(np.minimum(test_env, s_max[:, None] * 1.5), KNEE_ANGLE_RAD)
+    model = Myoprocessor(list(muscles), fixed=fixed, use_tables=kind == "tables")
+    model.fit(train.envelopes, knee_angle_rad, train.torque, s_max=s_max)
+    return model.predict(np.minimum(test_env, s_max[:, None] * 1.5), knee_angle_rad)
 
 
 def blocked_folds(
@@ -151,22 +153,29 @@ def validate(
     muscles: tuple[str, ...] = KNEE_MUSCLES,
     lever_m: float = LEVER_M,
     trial_sign: dict[str, float] | None = None,
+    fixed: dict[str, dict[str, float]] | None = None,
+    knee_angle_rad: float = KNEE_ANGLE_RAD,
 ) -> dict[str, dict[str, float]]:
     """R^2 and RMSE [N m], in-sample and blocked-CV, for the table calibration and the two
     baselines, on one subject's trials; also the CV R^2 within each trial, since R^2 over
-    both trials mostly rewards telling extension (+) from flexion (-)."""
+    both trials mostly rewards telling extension (+) from flexion (-). ``fixed`` holds
+    parameters at given values in both exponential models, in every fold
+    (:class:`~myodrive.myo.calibration.Myoprocessor`); ``knee_angle_rad`` is the knee's
+    flexion [rad] in the trials (default 90 deg)."""
     signs = TRIAL_SIGN if trial_sign is None else trial_sign
     data = prepare_trials(trials, muscles, lever_m, signs)
     s_max = data.envelopes.max(axis=1)
     folds = blocked_folds(data.torque.size)
     report = {}
     for kind in ("tables", "plain", "linear"):
-        fitted = _fit_predict(kind, data, data.envelopes, s_max, muscles)
+        fitted = _fit_predict(kind, data, data.envelopes, s_max, muscles, fixed, knee_angle_rad)
         cross = np.empty_like(data.torque)
         for k in range(folds.max() + 1):
             test = folds == k
             train = Prepared(data.envelopes[:, ~test], data.torque[~test], data.trial[~test])
-            cross[test] = _fit_predict(kind, train, data.envelopes[:, test], s_max, muscles)
+            cross[test] = _fit_predict(
+                kind, train, data.envelopes[:, test], s_max, muscles, fixed, knee_angle_rad
+            )
         report[kind] = {
             "r2": r2(data.torque, fitted),
             "rmse_Nm": rmse(data.torque, fitted),
