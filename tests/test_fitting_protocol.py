@@ -148,3 +148,59 @@ def test_fit_on_data_from_a_file_matches_the_builtin(reference_run, tmp_path):
         assert from_file[key] == whole[key], key
     with pytest.raises(FileNotFoundError, match="neither"):
         FitSettings(data=str(tmp_path / "absent.h5")).check()
+
+
+@pytest.mark.parametrize(
+    ("content", "needle"),
+    [
+        ('{"reference": "quarter", "transform": "stan', "not valid JSON"),
+        (b"\xff\xfe{}", "not valid JSON"),
+        ("[1, 2, 3]", "must be a JSON object, got list"),
+        ('"quarter"', "must be a JSON object, got str"),
+        ("null", "must be a JSON object, got NoneType"),
+        ('{"reference": "quarter"}', "settings missing ['budget'"),
+        ("{**}", "not valid JSON"),
+        ("BUDGET", "not valid JSON"),
+        ('WRONG:budget="220"', "setting 'budget' must be int, got '220'"),
+        ("WRONG:noise=1", "setting 'noise' must be bool, got 1"),
+        ("WRONG:seed=true", "setting 'seed' must be int, got True"),
+        ("WRONG:iterations=3.0", "setting 'iterations' must be int, got 3.0"),
+        ("WRONG:reference=[]", "setting 'reference' must be str"),
+        ('WRONG:optimizer="magic"', "unknown optimizer 'magic'"),
+        ("WRONG:budget=0", "budget and iterations must be >= 1"),
+        ("EXTRA", "unknown ['speed']"),
+    ],
+)
+def test_a_corrupt_settings_file_is_refused_on_resume(tmp_path, capsys, content, needle):
+    """A damaged settings.json is a named error with one line at the command line (exit 2),
+    never a traceback; nothing is evaluated."""
+    good = {
+        "reference": "quarter",
+        "transform": "standard",
+        "optimizer": "smd",
+        "budget": 42,
+        "seed": 4,
+        "noise": True,
+        "data": "cockroach-ctr",
+        "iterations": 3,
+    }
+    if content == "BUDGET":
+        content = json.dumps(good)[:-9]  # cut mid-file
+    elif content == "EXTRA":
+        content = json.dumps({**good, "speed": 2})
+    elif isinstance(content, str) and content.startswith("WRONG:"):
+        name, _, value = content[6:].partition("=")
+        content = json.dumps(good)[:-1] + "," + json.dumps(name) + ":" + value + "}"
+    out = tmp_path / "run"
+    out.mkdir()
+    saved = out / "settings.json"
+    saved.write_bytes(content if isinstance(content, bytes) else content.encode())
+    with pytest.raises(FileFormatError, match=r"settings\.json") as caught:
+        run_fit(out, SETTINGS, resume=True)
+    assert needle in str(caught.value) and "\n" not in str(caught.value)
+    assert not (out / "evaluations.csv").exists()
+    with pytest.raises(SystemExit) as exit_info:
+        run(["fit", "--out", str(out), "--resume", "--json"])
+    err = capsys.readouterr().err
+    assert exit_info.value.code == 2 and needle in err
+    assert err.count("\n") == 1 and "Traceback" not in err

@@ -17,7 +17,7 @@ from __future__ import annotations
 import json
 import time
 from collections.abc import Callable
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 from typing import Any
 
@@ -65,6 +65,41 @@ class FitSettings:
             raise ParameterError("budget and iterations must be >= 1")
         if self.data != BUILTIN and not Path(self.data).is_file():
             raise FileNotFoundError(f"--data {self.data}: neither {BUILTIN} nor a file")
+
+    @classmethod
+    def load(cls, path: Path) -> FitSettings:
+        """The settings a run saved in ``path`` (``settings.json``), every field present and
+        of its type, then :meth:`check`-ed.
+
+        Raises
+        ------
+        FileFormatError
+            The file is not valid UTF-8 JSON, not an object, lacks a field, has an unknown
+            one, or a field of the wrong type.
+        """
+        try:
+            raw = json.loads(path.read_text(encoding="utf-8"))
+        except (UnicodeDecodeError, json.JSONDecodeError) as exc:
+            raise FileFormatError(path, f"not valid JSON ({exc})") from exc
+        if not isinstance(raw, dict):
+            raise FileFormatError(path, f"settings must be a JSON object, got {type(raw).__name__}")
+        kinds = {f.name: type(getattr(cls(), f.name)) for f in fields(cls)}
+        missing = sorted(set(kinds) - set(raw))
+        unknown = sorted(set(raw) - set(kinds))
+        if missing or unknown:
+            raise FileFormatError(path, f"settings missing {missing}, unknown {unknown}")
+        for name, kind in kinds.items():
+            value = raw[name]
+            if type(value) is not kind:  # exact: JSON true is no integer, 3.0 no budget
+                raise FileFormatError(
+                    path, f"setting {name!r} must be {kind.__name__}, got {value!r}"
+                )
+        settings = cls(**raw)
+        try:
+            settings.check()
+        except (ParameterError, FileNotFoundError) as exc:
+            raise FileFormatError(path, str(exc)) from exc
+        return settings
 
 
 def load_data(source: str) -> InsectData:
@@ -193,7 +228,7 @@ def run_fit(
     if resume:
         if not saved.exists():
             raise FileNotFoundError(f"{saved}: nothing to resume (no settings.json)")
-        settings = FitSettings(**json.loads(saved.read_text()))
+        settings = FitSettings.load(saved)
     elif (out / "evaluations.csv").exists():
         raise FileFormatError(out, "holds a run already: pass --resume, or choose another --out")
     saved.write_text(json.dumps(asdict(settings), indent=2))
