@@ -1,6 +1,7 @@
 """The knee orthosis system: its physics against closed forms, the runners against each
 other, the paper's experiment, and the safety layer."""
 
+import functools
 import math
 
 import numpy as np
@@ -132,7 +133,10 @@ def test_the_summary_holds_the_documented_keys(step_experiment):
         assert isinstance(step_experiment[key], kind), key
 
 
-@pytest.mark.parametrize("kind", ["force-nan", "force-stale", "angle-nan", "angle-stale"])
+KINDS = ["force-nan", "force-stale", "angle-nan", "angle-stale"]
+
+
+@pytest.mark.parametrize("kind", KINDS)
 def test_a_failed_sensor_ramps_the_support_to_zero_and_is_logged(kind):
     control = ControlParams()
     setup = Setup(task="step", support=1.0, faults=(Fault(kind, 1.0),))
@@ -145,11 +149,99 @@ def test_a_failed_sensor_ramps_the_support_to_zero_and_is_logged(kind):
     assert 1.0 <= float(event["time_s"]) <= 1.0 + delay
     t, support = run["time_s"], run["support"]
     assert np.all(support[t < 1.0] == 1.0)
-    assert np.all(support[t >= float(event["time_s"]) + control.fault_ramp_s] == 0.0)
+    released = t >= float(event["time_s"]) + control.fault_ramp_s
+    assert np.all(support[released] == 0.0) and np.all(run["clutch_released"][released] == 1.0)
+    assert np.all(run["clutch_released"][~released] == 0.0)
     ramp = (t > float(event["time_s"])) & (t < float(event["time_s"]) + control.fault_ramp_s)
     assert np.all(np.diff(support[ramp]) < 0)  # falls steadily, never jumps
     speed = run["motor_speed_m_per_s"][t > float(event["time_s"]) + control.fault_ramp_s + 0.05]
     assert np.abs(speed).max() < 1e-3  # motor stopped
+
+
+def _deviation(run) -> np.ndarray:
+    """|knee - intended| [deg] of a run."""
+    return np.abs(run["knee_flexion_deg"] - run["intended_flexion_deg"])
+
+
+@functools.cache
+def _unsupported(method: str) -> float:
+    """Largest deviation [deg] of the knee from the intended motion, unsupported step."""
+    return float(_deviation(simulate(Setup(task="step", support=0.0, method=method))).max())
+
+
+@settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    kind=st.sampled_from(KINDS),
+    start=st.floats(0.0, 3.2),
+    method=st.sampled_from(["dfc", "dhbm"]),
+    support=st.floats(0.5, 2.0),
+)
+def test_the_safe_state_frees_the_leg_after_any_fault(kind, start, method, support):
+    """Whatever sensor fails, whenever: the force is led to zero with the sensors still
+    valid and the clutch is released, so that from detection + fault_ramp_s on the
+    interaction torque is at most the released clutch's drag x moment arm (1 N m); during
+    the ramp it never grows beyond its value at the fault + 5 N m (no lock against the
+    wearer); the knee never deviates from the wearer's intention by more than 2 deg beyond
+    the worse of the same run without the fault and the unsupported run, and from 0.5 s
+    after the release on by no more than 0.5 deg beyond the unsupported run's largest."""
+    control, orthosis = ControlParams(), OrthosisParams()
+    setup = Setup(task="step", support=support, method=method, faults=(Fault(kind, start),))
+    run = simulate(setup)
+    t, torque = run["time_s"], run["actuator_torque_nm"]
+    assert run.events and run.events[0]["sensor"] == kind.partition("-")[0]
+    detected = float(run.events[0]["time_s"])
+    assert start <= detected <= start + control.stale_s + 1.5e-3
+    released = t >= detected + control.fault_ramp_s
+    assert np.abs(torque[released]).max() <= 1.0  # N m
+    arms = [abs(orthosis.moment_arm_m(math.radians(a))) for a in np.linspace(0, 110, 111)]
+    assert np.abs(torque[released]).max() <= orthosis.clutch_drag_n * max(arms) + 1e-9
+    assert np.all(run["clutch_released"][released] == 1.0)
+    at_fault = abs(torque[t < detected][-1]) if detected > 0 else abs(torque[0])
+    assert np.abs(torque[t >= detected]).max() <= at_fault + 5.0
+    intact = simulate(Setup(task="step", support=support, method=method))
+    after = t >= start
+    worst = max(_deviation(intact)[after].max(), _unsupported(method))
+    assert _deviation(run)[after].max() <= worst + 2.0
+    late = t >= detected + control.fault_ramp_s + 0.5
+    if late.any():
+        assert _deviation(run)[late].max() <= _unsupported(method) + 0.5
+
+
+def test_a_fault_at_the_start_no_longer_holds_the_knee():
+    """A load cell failing at t = 0: the knee follows the wearer to the step's end (3 deg
+    intended) instead of staying near the start (70 deg)."""
+    run = simulate(Setup(task="step", faults=(Fault("force-nan", 0.0),)))
+    unsupported = simulate(Setup(task="step", support=0.0))
+    assert abs(run["knee_flexion_deg"][-1] - unsupported["knee_flexion_deg"][-1]) < 0.5
+    assert run["knee_flexion_deg"][-1] < 5.0
+    assert np.abs(run["actuator_force_n"][run["time_s"] >= 0.1]).max() <= 5.0
+
+
+def test_a_second_fault_is_logged_too():
+    faults = (Fault("force-stale", 1.0, 0.2), Fault("angle-nan", 1.6), Fault("force-nan", 2.5))
+    run = simulate(Setup(task="step", faults=faults))
+    seen = [(e["sensor"], e["kind"], round(float(e["time_s"]), 3)) for e in run.events]
+    assert seen == [("force", "stale", 1.005), ("angle", "nan", 1.6), ("force", "nan", 2.5)]
+    assert run["clutch_released"][-1] == 1.0
+
+
+@pytest.mark.parametrize(
+    ("fault", "duration"),
+    [
+        (("force-nan", float("inf")), 3.5),
+        (("force-nan", -0.5), 3.5),
+        (("angle-stale", float("nan")), 3.5),
+        (("force-nan", 1.0, 0.0), 3.5),
+        (("force-broken", 1.0), 3.5),
+        (("force-nan", 3.5), 3.5),
+        (("angle-nan", 2.0), 1.0),
+        (("angle-nan", 3.4995), 3.5),  # after the last tick (3.499 s)
+        (("force-stale", 1.0002, 1e-4), 3.5),  # between two ticks
+    ],
+)
+def test_a_fault_that_can_never_fire_is_refused(fault, duration):
+    with pytest.raises(ParameterError, match="fault"):
+        Setup(duration_s=duration, faults=(Fault(*fault),))
 
 
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])

@@ -78,6 +78,10 @@ def run_experiment(
     (:mod:`myodrive.exo.calibrate`), never from the wearer's true parameters."""
     if method not in METHODS:
         raise ParameterError(f"--method {method!r}: choose one of {list(METHODS)}")
+    # refuse a bad run (support, duration, a fault that never fires) before the session
+    Setup(
+        task=task, method=method, support=support, seed=seed, duration_s=duration_s, faults=faults
+    ).packed()
     source = "given file"
     session_r2 = None
     if calibration is None:  # the paper's isometric session on the wearer, then hidden truth

@@ -3,11 +3,12 @@
 :func:`tick` advances wearer, orthosis and controller by one control period: the wearer's
 neuromotor model turns the intended motion into muscle excitations and EMG; the controller
 (myoprocessor envelope -> forces -> knee torque, T_supp = S x T_knee, P control of the
-actuator's speed on E = T_supp - T_actuator, the safety layer) reads the sampled EMG and
-sensors; the physics (knee, straps, slip clutch, velocity-servoed actuator) runs
-``substeps`` steps. The batch runner and the streaming runner both call it, so they give
-the same numbers. All state is the flat array ``x`` (indices ``X_*``), all constants the
-packed ``p`` (indices ``P_*``, :func:`myodrive.exo.model.pack`).
+actuator's speed on E = T_supp - T_actuator, the safety layer of :mod:`myodrive.exo.safety`)
+reads the sampled EMG and sensors; the physics (knee, straps, slip clutch,
+velocity-servoed actuator) runs ``substeps`` steps. The batch runner and the streaming
+runner both call it, so they give the same numbers. All state is the flat array ``x``
+(indices ``X_*``), all constants the packed ``p`` (indices ``P_*``,
+:func:`myodrive.exo.model.pack`).
 
 Knee angle: flexion [rad], 0 = straight; torques: extension positive [N m]; actuator force:
 tension positive [N] (the actuator spans the back of the knee, so pushing extends it; its
@@ -44,6 +45,7 @@ from myodrive.exo.layout import (
     P_COCON,
     P_DAMP,
     P_DFB,
+    P_DRAG,
     P_DURATION,
     P_ENC,
     P_ENOISE,
@@ -60,7 +62,6 @@ from myodrive.exo.layout import (
     P_ONSET,
     P_PERC,
     P_PID,
-    P_RAMP,
     P_RATE,
     P_SHARE_RF,
     P_SHARE_VL,
@@ -82,16 +83,15 @@ from myodrive.exo.layout import (
     X_ACCEL,
     X_ACT,
     X_ENV,
-    X_EVENTS,
     X_F_AGE,
     X_F_COUNT,
     X_F_LAST,
     X_FAULT,
-    X_FAULT_T,
     X_OM,
     X_PERC,
     X_PID_ERR,
     X_PID_INT,
+    X_RELEASED,
     X_SPEED,
     X_SPEED_PREV,
     X_TARGET,
@@ -103,6 +103,7 @@ from myodrive.exo.layout import (
     X_VA,
     X_XA,
 )
+from myodrive.exo.safety import log_faults, safe_command, sensor_ok
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -157,21 +158,6 @@ def emg_torque(p, arms, envelopes, theta):
         a, f_max, s_max = p[P_EST + 3 * n], p[P_EST + 3 * n + 1], p[P_EST + 3 * n + 2]
         total += muscle_arm(arms, theta, n) * force(min(envelopes[n], s_max), s_max, a, f_max)
     return total
-
-
-@numba.njit(cache=True, error_model="numpy")
-def _sensor_ok(x, value, count, value_row, age_row, count_row, stale_ticks):
-    """Track one sensor: a NaN reading, or a counter that has not moved for
-    ``stale_ticks``, is a fault; otherwise the reading is kept as the last valid one."""
-    if count != x[count_row]:
-        x[count_row] = count
-        x[age_row] = 0.0
-    else:
-        x[age_row] += 1.0
-    if math.isnan(value) or x[age_row] > stale_ticks:
-        return False
-    x[value_row] = value
-    return True
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -236,18 +222,9 @@ def tick(x, p, arms, k, carrier, noise, faults, emg_in, events, out):
     if faults[2] > 0:
         angle_read = math.nan
     stale = p[P_STALE] * rate
-    force_ok = _sensor_ok(x, force_read, force_count, X_F_LAST, X_F_AGE, X_F_COUNT, stale)
-    angle_ok = _sensor_ok(x, angle_read, angle_count, X_TH_LAST, X_TH_AGE, X_TH_COUNT, stale)
-    for sensor, ok, value in ((0, force_ok, force_read), (1, angle_ok, angle_read)):
-        if not ok and x[X_FAULT] == 0.0:
-            x[X_FAULT] = 1.0
-            x[X_FAULT_T] = t
-            slot = int(x[X_EVENTS])
-            if slot < events.shape[0]:
-                events[slot, 0] = k
-                events[slot, 1] = sensor
-                events[slot, 2] = 0.0 if math.isnan(value) else 1.0
-            x[X_EVENTS] += 1.0
+    force_ok = sensor_ok(x, force_read, force_count, X_F_LAST, X_F_AGE, X_F_COUNT, stale)
+    angle_ok = sensor_ok(x, angle_read, angle_count, X_TH_LAST, X_TH_AGE, X_TH_COUNT, stale)
+    log_faults(x, k, t, force_ok, angle_ok, force_read, angle_read, events)
     # controller: myoprocessor, Direct Force Control, safety
     for n in range(3):
         if math.isfinite(emg_in[n]):
@@ -256,8 +233,10 @@ def tick(x, p, arms, k, carrier, noise, faults, emg_in, events, out):
     theta_meas = math.radians(x[X_TH_LAST])
     t_knee = emg_torque(p, arms, envelopes, theta_meas)
     support = p[P_SUPPORT]
-    if x[X_FAULT] > 0.0:
-        support *= max(0.0, 1.0 - (t - x[X_FAULT_T]) / p[P_RAMP])
+    v_safe = 0.0
+    if x[X_FAULT] > 0.0:  # the safe state: the controller below is overridden
+        v_safe, share = safe_command(x, p, t, x_encoder, rate)
+        support *= share
     t_supp = support * t_knee
     th_min, th_max = math.radians(p[P_TH_MIN]), math.radians(p[P_TH_MAX])
     margin = math.radians(5.0)
@@ -289,13 +268,14 @@ def tick(x, p, arms, k, carrier, noise, faults, emg_in, events, out):
         # plus the speed at which the attachments move with the knee (so that it follows)
         v_cmd = -(t_supp - t_act_meas) / (arm_meas * p[P_KS] * p[P_LOOP])
         v_cmd += arm_meas * x[X_SPEED]
+    if x[X_FAULT] > 0.0:
+        v_cmd = v_safe
     limit = 0.95 * p[P_FLIM]  # near the clutch's force, no motion that adds force
     force_rate = -v_cmd  # tension grows as the actuator shortens
     if (x[X_F_LAST] > limit and force_rate > 0.0) or (x[X_F_LAST] < -limit and force_rate < 0.0):
         v_cmd = 0.0
-    if x[X_FAULT] > 0.0 and support == 0.0:
-        v_cmd = 0.0  # after the ramp: motor stopped until reset
     v_cmd = min(max(v_cmd, -p[P_VLIM]), p[P_VLIM])
+    clutch = p[P_DRAG] if x[X_RELEASED] > 0.0 else p[P_FLIM]
     # physics: substeps of the knee, straps, slip clutch and velocity servo
     n_sub = int(p[P_SUB])
     dt = 1.0 / (rate * n_sub)
@@ -312,8 +292,8 @@ def tick(x, p, arms, k, carrier, noise, faults, emg_in, events, out):
         arm_true = moment_arm(p, theta)
         tension = p[P_KS] * (mount_length(p, theta) - x[X_XA])
         tension += p[P_BS] * (arm_true * omega - x[X_VA])
-        if abs(tension) > p[P_FLIM]:  # the slip clutch gives way
-            target = math.copysign(p[P_FLIM], tension)
+        if abs(tension) > clutch:  # the slip clutch gives way (released: the rod slides)
+            target = math.copysign(clutch, tension)
             x[X_XA] += (tension - target) / p[P_KS]
             tension = target
         inertia, bias, gravity, weight = task_terms(p, theta, omega, t)
@@ -348,6 +328,7 @@ def tick(x, p, arms, k, carrier, noise, faults, emg_in, events, out):
         out[16 + n] = excitation[n]
     out[19] = x[X_FAULT]
     out[20] = math.degrees(x[X_TARGET])
+    out[21] = x[X_RELEASED]
 
 
 @numba.njit(cache=True, error_model="numpy")

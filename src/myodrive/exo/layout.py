@@ -62,7 +62,8 @@ P_ATTACHED = 69  # DHBM: 1 = the model includes the actuator's torque
 P_HIGH_EVERY = 70  # control ticks per high-level (body model) step
 P_HORIZON = 71  # DHBM step [s]
 P_PID = 72  # DHBM position loop: P [1/s], I [1/s^2], D [1]
-N_P = 75
+P_DRAG = 75  # force the released clutch still passes [N]
+N_P = 76
 # state
 (
     X_TH,
@@ -89,7 +90,15 @@ X_PID_INT = 26  # DHBM position loop: integral [m s], last error [m]
 X_PID_ERR = 27
 X_ACCEL = 28  # knee acceleration estimated from the speed estimate [rad/s^2]
 X_SPEED_PREV = 29
-N_X = 30
+X_F_BAD = 30  # the load cell has failed (latched: not trusted again in the run)
+X_TH_BAD = 31  # the Hall sensor has failed (latched)
+X_F_OK_PREV = 32  # the load cell's last check passed (1) or not (0): fault onsets are logged
+X_TH_OK_PREV = 33
+X_RELEASED = 34  # the clutch is released (safe state reached)
+X_F_AT_FAULT = 35  # the actuator's force when the safe state began [N]
+X_L_PREV = 36  # safe state: the attachment length estimate [m] and its rate [m/s]
+X_LDOT = 37
+N_X = 38
 # recorded fields
 FIELDS = (
     "time_s",
@@ -113,6 +122,7 @@ FIELDS = (
     "excitation_st",
     "fault",
     "target_flexion_deg",
+    "clutch_released",
 )
 N_FIELDS = len(FIELDS)
 EMG_STEP_MV = 10.0 / 4096  # 12-bit ADC over +-5 V after the electrodes' x1000 gain

@@ -125,6 +125,7 @@ def pack(
         orthosis.strap_damping_ns_per_m,
     )
     p[layout.P_FLIM], p[layout.P_VLIM] = orthosis.force_limit_n, orthosis.speed_limit_m_per_s
+    p[layout.P_DRAG] = orthosis.clutch_drag_n
     p[layout.P_TMOTOR], p[layout.P_ENC] = orthosis.motor_lag_s, orthosis.encoder_step_m
     p[layout.P_FRANGE], p[layout.P_ASPAN] = orthosis.force_range_n, orthosis.angle_range_deg
     p[layout.P_TH_MIN], p[layout.P_TH_MAX] = orthosis.knee_min_deg, orthosis.knee_max_deg
@@ -173,6 +174,7 @@ def initial_state(p: FloatArray, orthosis: OrthosisParams, arms: FloatArray) -> 
     x[layout.X_TH_LAST] = math.degrees(theta)
     x[layout.X_TH_PREV] = math.degrees(theta)
     x[layout.X_TARGET] = theta
+    x[layout.X_F_OK_PREV] = x[layout.X_TH_OK_PREV] = 1.0
     hold = laws.task_terms(p, theta, 0.0, 0.0)[2]
     muscles = hold / (1.0 + p[layout.P_ADAPT] * p[layout.P_SUPPORT])
     assist = p[layout.P_SUPPORT] * muscles

@@ -51,6 +51,16 @@ class OrthosisParams(_Params):
             "exceeds it (a small ball-screw actuator's rating, assumed)."
         ),
     )
+    clutch_drag_n: float = Field(
+        5.0,
+        ge=0,
+        description=(
+            "Force the clutch still passes when released [N]: the free rod's bearing and "
+            "seal friction (assumed). The clutch is electromagnetic and normally open: its "
+            "current sets the 800 N limit, and without current (released, or power lost) "
+            "the drive is decoupled from the cuffs."
+        ),
+    )
     speed_limit_m_per_s: float = Field(
         0.30, gt=0, description="Largest actuator speed [m/s] (a fast ball-screw drive, assumed)."
     )
@@ -79,6 +89,8 @@ class OrthosisParams(_Params):
     def _ordered(self) -> OrthosisParams:
         if self.knee_max_deg <= self.knee_min_deg:
             raise ValueError("knee_max_deg must exceed knee_min_deg")
+        if self.clutch_drag_n >= self.force_limit_n:
+            raise ValueError("clutch_drag_n must be below force_limit_n")
         return self
 
     def length_m(self, flexion_rad: float) -> float:
@@ -203,7 +215,12 @@ class ControlParams(_Params):
         ),
     )
     fault_ramp_s: float = Field(
-        0.1, gt=0, description="Support ramps to zero over this time after a fault [s]."
+        0.1,
+        gt=0,
+        description=(
+            "After a sensor fault the actuator's force is led to zero over this time [s], "
+            "then the clutch is released (:mod:`myodrive.exo.safety`)."
+        ),
     )
     stale_s: float = Field(
         0.005,

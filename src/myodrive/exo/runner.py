@@ -4,6 +4,7 @@ compiled tick, so they give the same numbers."""
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -24,7 +25,9 @@ MAX_DURATION_S = 600.0  # one run; its record is held in memory (10 min = 60 MB)
 @dataclass(frozen=True)
 class Fault:
     """A sensor fault injected from ``start_s`` for ``duration_s`` [s] (kind: force-nan,
-    force-stale, angle-nan, angle-stale)."""
+    force-stale, angle-nan, angle-stale); one that could never fire is refused (here: an
+    unknown kind, a start not finite or negative, a duration not > 0; by :class:`Setup`:
+    a fault on no control tick of the run)."""
 
     kind: str
     start_s: float
@@ -33,8 +36,12 @@ class Fault:
     def __post_init__(self) -> None:
         if self.kind not in FAULT_KINDS:
             raise ParameterError(f"unknown fault {self.kind!r}; known: {sorted(FAULT_KINDS)}")
-        if not (self.start_s >= 0 and self.duration_s > 0):
-            raise ParameterError("a fault needs start_s >= 0 and duration_s > 0")
+        if not (math.isfinite(self.start_s) and self.start_s >= 0):
+            raise ParameterError(
+                f"fault {self.kind} at {self.start_s} s: the start must be finite and >= 0"
+            )
+        if not self.duration_s > 0:
+            raise ParameterError(f"fault {self.kind}: duration must be > 0, got {self.duration_s}")
 
 
 @dataclass
@@ -66,6 +73,12 @@ class Setup:
             )
         except ValidationError as exc:
             raise ParameterError(f"support {self.support}: {exc.errors()[0]['msg']}") from exc
+        for fault, flags in zip(self.faults, self._fault_ticks(), strict=True):
+            if not flags.any():
+                raise ParameterError(
+                    f"fault {fault.kind} at {fault.start_s:g} s for {fault.duration_s:g} s "
+                    f"never fires: the run's {self.n_ticks} ticks span 0-{self.duration_s:g} s"
+                )
 
     @property
     def n_ticks(self) -> int:
@@ -87,12 +100,15 @@ class Setup:
             raise ParameterError(f"controller EMG must be (3, {self.n_ticks}), got {emg.shape}")
         return np.ascontiguousarray(emg)
 
+    def _fault_ticks(self) -> list[np.ndarray]:
+        """Per fault, the (ticks,) mask of the control ticks it is on."""
+        t = np.arange(self.n_ticks) / self.control.rate_hz
+        return [(t >= f.start_s) & (t < f.start_s + f.duration_s) for f in self.faults]
+
     def fault_flags(self) -> FloatArray:
         """(4, ticks) injected faults."""
         flags = np.zeros((4, self.n_ticks))
-        t = np.arange(self.n_ticks) / self.control.rate_hz
-        for fault in self.faults:
-            on = (t >= fault.start_s) & (t < fault.start_s + fault.duration_s)
+        for fault, on in zip(self.faults, self._fault_ticks(), strict=True):
             flags[FAULT_KINDS[fault.kind], on] = 1.0
         return flags
 
