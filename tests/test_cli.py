@@ -99,6 +99,11 @@ def test_plot_writes_a_png(tmp_path, capsys):
         (["exo", "--out", "o", "--support", "7"], "support 7.0"),
         (["exo", "--out", "o", "--task", "run"], "--task must be step or extension"),
         (["exo", "--out", "o", "--fault", "force-nan@soon"], "KIND@SECONDS"),
+        (["exo", "--out", "o", "--fault", "force-nan@inf"], "must be finite and >= 0"),
+        (["exo", "--out", "o", "--fault", "angle-nan@nan"], "must be finite and >= 0"),
+        (["exo", "--out", "o", "--fault", "angle-stale@-1"], "must be finite and >= 0"),
+        (["exo", "--out", "o", "--fault", "force-stale@9"], "never fires"),
+        (["exo", "--out", "o", "--fault", "hall-nan@1"], "unknown fault 'hall-nan'"),
         (["exo", "--out", "o", "--calibration", "nope.json"], "no such calibration file"),
         (["dhbm-validate", "nowhere"], "nowhere: no such folder"),
         (["exo", "--out", "o", "--seed", "-1"], "seed must be >= 0"),
@@ -217,6 +222,36 @@ def test_calibrate_and_predict_on_a_real_workbook(tmp_path, capsys):
     assert code == 2 and "none of the trials" in err
 
 
+def test_calibrate_scores_are_the_saved_models_with_fixed_parameters(tmp_path, capsys):
+    """With parameters held fixed, the scores written beside the calibration are those of
+    the saved model (recomputed from the file) and of a CV that holds the same values."""
+    from myodrive.myo import validation
+    from myodrive.myo.calibration import Myoprocessor
+
+    workbook = data_path("elderly_dynamometry", "ID 2.xlsx")
+    settings = tmp_path / "muscles.toml"
+    settings.write_text('muscles = ["VL", "BF", "GL"]\n[fixed.VL]\nA = 4.0\nf_max_N = 400.0\n')
+    calib = tmp_path / "calib.json"
+    code, _, err = call(
+        capsys, "calibrate", str(workbook), "--out", str(calib), "--muscles", str(settings)
+    )
+    assert code == 0, err
+    content = json.loads(calib.read_text())
+    assert content["muscles"]["VL"]["A"] == 4.0 and content["muscles"]["VL"]["f_max_N"] == 400.0
+    saved = Myoprocessor.load(calib)
+    trials = io.read(workbook)
+    data = validation.prepare_trials(trials, ("VL", "BF", "GL"), validation.LEVER_M)
+    predicted = saved.predict(data.envelopes, np.radians(content["knee_angle_deg"]))
+    scores = content["trials"]["all"]
+    assert scores["r2"] == pytest.approx(validation.r2(data.torque, predicted), abs=1e-9)
+    assert scores["rmse_Nm"] == pytest.approx(validation.rmse(data.torque, predicted), abs=1e-9)
+    fixed = {"VL": {"A": 4.0, "f_max_N": 400.0}}
+    held = validation.validate(trials, ("VL", "BF", "GL"), fixed=fixed)["tables"]
+    free = validation.validate(trials, ("VL", "BF", "GL"))["tables"]
+    assert scores["r2_cv"] == pytest.approx(held["r2_cv"], abs=1e-12)
+    assert abs(held["r2_cv"] - free["r2_cv"]) > 1e-3  # the fixed values matter here
+
+
 def test_exo_writes_the_figure_and_summary(tmp_path, capsys):
     code, out, _ = call(
         capsys,
@@ -237,7 +272,9 @@ def test_exo_writes_the_figure_and_summary(tmp_path, capsys):
     assert summary["peak_emg_torque_Nm"] < summary["unsupported"]["peak_emg_torque_Nm"]
     assert (tmp_path / "fig5.png").stat().st_size > 20_000
     table = np.loadtxt(tmp_path / "trajectories.csv", delimiter=",", skiprows=1)
-    assert table.shape == (3500, 21)
+    assert table.shape == (3500, 22)
+    header = (tmp_path / "trajectories.csv").read_text().split("\n", 1)[0].split(",")
+    assert header[-1] == "clutch_released" and table[-1, -1] == 1.0  # released after 2.8 s
 
 
 def test_dhbm_validate_on_the_real_trials(tmp_path, capsys):

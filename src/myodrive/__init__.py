@@ -11,7 +11,11 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING, Any
 
-from myodrive.errors import MyodriveError
+from myodrive import compiled
+
+compiled.configure()  # before any kernel module imports numba
+
+from myodrive.errors import MyodriveError  # noqa: E402
 
 if TYPE_CHECKING:
     from myodrive.recording import Recording, stack
