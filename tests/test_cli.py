@@ -361,3 +361,26 @@ def test_the_command_line_starts_without_heavy_modules():
     path = data_path("uci_lower_limb", "N_TXT", "1Nsen.txt")
     reading = _modules_after(f"from myodrive import io\nio.read({str(path)!r})")
     assert "numpy" in reading and not (HEAVY - {"numpy"}) & reading
+
+
+def test_predict_reads_channels_by_label_and_names_what_is_missing(tmp_path, capsys):
+    workbook = data_path("elderly_dynamometry", "ID 2.xlsx")
+    calib = tmp_path / "calib.json"
+    assert call(capsys, "calibrate", str(workbook), "--out", str(calib))[0] == 0
+    trial = io.read(workbook)[0].samples(0, 4000)
+    io.write(trial, tmp_path / "vl.h5")
+    renamed = trial.replace(labels=("Force", "Vastus Lateralis", "EMG BF", "TA", "Gastroc. Lat."))
+    io.write(renamed, tmp_path / "renamed.h5")
+    for name in ("vl", "renamed"):
+        code, _, err = call(
+            capsys, "predict", str(calib), str(tmp_path / f"{name}.h5"), "--out",
+            str(tmp_path / f"{name}_t.h5"),
+        )  # fmt: skip
+        assert code == 0, err
+    a, b = (io.read(tmp_path / f"{n}_t.h5")[0].data for n in ("vl", "renamed"))
+    np.testing.assert_array_equal(a, b)
+    io.write(trial.select(["force", "VL", "BF"]), tmp_path / "no_gl.h5")
+    code, _, err = call(
+        capsys, "predict", str(calib), str(tmp_path / "no_gl.h5"), "--out", str(tmp_path / "x.h5")
+    )
+    assert code == 2 and "calibrated muscles ['VL', 'BF', 'GL']" in err and "'VL'" in err

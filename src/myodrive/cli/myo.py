@@ -50,6 +50,7 @@ def calibrate(
     import numpy as np
 
     from myodrive import io
+    from myodrive.io.labels import canonical_labels
     from myodrive.myo import validation
     from myodrive.myo.calibration import Myoprocessor
 
@@ -57,7 +58,7 @@ def calibrate(
     names = tuple(settings["muscles"])
     lever = float(settings["lever_m"])
     signs = {k: float(v) for k, v in settings["trials"].items()}
-    trials = [t for t in io.read(recording) if not trial or t.name in trial]
+    trials = [canonical_labels(t) for t in io.read(recording) if not trial or t.name in trial]
     if not any(t.name in signs for t in trials):
         raise ParameterError(f"{recording}: none of the trials {list(signs)} found")
     data = validation.prepare_trials(trials, names, lever, signs)
@@ -139,15 +140,19 @@ def predict(
     import numpy as np
 
     from myodrive import io
+    from myodrive.io.labels import MissingChannelError, canonical_labels
     from myodrive.myo.calibration import Myoprocessor
     from myodrive.preprocess import Envelope, OffsetRemoval
 
     model = Myoprocessor.load(calibration)
     outputs = []
-    for rec in io.read(recording):
+    recordings = [canonical_labels(rec) for rec in io.read(recording)]
+    for rec in recordings:
         if not set(model.muscles) <= set(rec.labels):
             continue
-        valid = min(rec.metadata.get("valid_samples", {}).values(), default=rec.n_samples)
+        valid = min(
+            [*rec.metadata.get("valid_samples", {}).values(), rec.n_samples]
+        )  # a recording cut after loading keeps the loader's valid counts
         part = rec.samples(0, int(valid)).select(model.muscles)
         env = Envelope().offline(OffsetRemoval().offline(part))
         step = max(1, round(rec.fs / 100.0))
@@ -163,6 +168,10 @@ def predict(
             )
         )
     if not outputs:
-        raise ParameterError(f"{recording}: no recording holds the channels {model.muscles}")
+        held = {rec.name: list(rec.labels) for rec in recordings}
+        raise MissingChannelError(
+            f"{recording}: no recording holds all of the calibrated muscles {model.muscles}; "
+            f"the file has {held}. Rename the channels or add aliases"
+        )
     io.write(outputs, out)
     console.print(f"wrote {len(outputs)} torque recording(s) to {out}")
