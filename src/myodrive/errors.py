@@ -30,6 +30,10 @@ class ChannelError(RecordingError):
     """A channel label is unknown, duplicated or empty."""
 
 
+class EmptyRecordingError(RecordingError):
+    """A recording would hold no channel or no sample: there is nothing to process."""
+
+
 class LengthMismatchError(RecordingError):
     """Arrays that must have the same length (channels, labels, samples) do not."""
 
@@ -69,3 +73,8 @@ class EmptyFileError(FileFormatError):
 
 class TruncatedFileError(FileFormatError):
     """The file ends before the data its header declares."""
+
+
+class TimeColumnError(FileFormatError):
+    """A file's time column contradicts its sampling rate: rows deleted, repeated or
+    out of order."""

@@ -18,6 +18,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from myodrive.errors import (
     ChannelError,
+    EmptyRecordingError,
     LengthMismatchError,
     NonFiniteDataError,
     RecordingError,
@@ -76,7 +77,8 @@ class Recording:
     Raises
     ------
     RecordingError
-        Wrong shape; :class:`SamplingRateError`, :class:`ChannelError`,
+        Wrong shape; :class:`EmptyRecordingError` for no channel or no sample,
+        :class:`SamplingRateError`, :class:`ChannelError`,
         :class:`LengthMismatchError`, :class:`NonFiniteDataError` for the specific cases.
     """
 
@@ -99,6 +101,10 @@ class Recording:
         if array.ndim != 2:
             raise RecordingError(
                 f"samples must be 2-D (channels x samples), got shape {array.shape}"
+            )
+        if array.shape[0] == 0 or array.shape[1] == 0:
+            raise EmptyRecordingError(
+                f"a recording needs at least one channel and one sample, got shape {array.shape}"
             )
         array.setflags(write=False)
         object.__setattr__(self, "data", array)

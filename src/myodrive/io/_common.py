@@ -1,8 +1,13 @@
-"""Helpers shared by the readers: path checks and line splitting."""
+"""Shared by the readers: path checks, line splitting, and silencing native libraries."""
 
 from __future__ import annotations
 
+import ctypes
+import os
 import re
+import sys
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 from myodrive.errors import EmptyFileError, FileFormatError
@@ -57,3 +62,24 @@ def parse_float(cell: str, path: Path, line_number: int, column: int) -> float:
         raise FileFormatError(
             path, f"line {line_number}, column {column}: {cell!r} is not a number"
         ) from None
+
+
+_LIBC = ctypes.CDLL(None)
+
+
+@contextmanager
+def quiet_stdout() -> Iterator[None]:
+    """Send what native code prints to standard output (file descriptor 1) to the null
+    device while the block runs, so that machine-readable output (``--json``) stays
+    clean; descriptor 1 is restored afterwards, C's buffer flushed first."""
+    sys.stdout.flush()
+    _LIBC.fflush(None)
+    saved = os.dup(1)
+    try:
+        with open(os.devnull, "wb") as null:
+            os.dup2(null.fileno(), 1)
+        yield
+    finally:
+        _LIBC.fflush(None)
+        os.dup2(saved, 1)
+        os.close(saved)

@@ -20,15 +20,18 @@ from __future__ import annotations
 
 import json
 import re
+from decimal import Decimal, InvalidOperation
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from myodrive.errors import (
+    EmptyFileError,
     FileFormatError,
     NonFiniteDataError,
     SamplingRateError,
+    TimeColumnError,
     TruncatedFileError,
 )
 from myodrive.io._common import existing_file, read_text_lines
@@ -77,7 +80,7 @@ def _parse_rows(lines: list[str], first: int, n_columns: int, path: Path) -> np.
     while rows and not rows[-1].strip():
         rows.pop()
     if not rows:
-        raise FileFormatError(path, "a header row but no data rows")
+        raise EmptyFileError(path, "a header row but no data rows")
     values = np.empty((len(rows), n_columns), dtype=np.float64)
     for offset, line in enumerate(rows):
         line_number = first + offset + 1
@@ -117,6 +120,37 @@ def _rate_from_time(time: np.ndarray, path: Path) -> float:
     if period <= 0 or np.max(np.abs(steps - period)) > 1e-6 * max(period, 1e-12) + 1e-9:
         raise SamplingRateError(f"{path}: the time column is not uniformly sampled; resample first")
     return 1.0 / period
+
+
+def _printed_quantum(cell: str) -> float:
+    """Place value [s] of the last printed digit of a time cell (``"0.125"`` -> 0.001)."""
+    try:
+        exponent = Decimal(cell.strip()).as_tuple().exponent
+    except InvalidOperation:
+        return 0.0
+    return 10.0**exponent if isinstance(exponent, int) else 0.0
+
+
+def _check_time(
+    cells: list[str], time: np.ndarray, rate: float, t0: float, path: Path, first_line: int
+) -> None:
+    """Refuse a time column that is not ``t0 + k / rate``, to its printed precision.
+
+    Each time value may differ from ``t0 + k / rate`` by half its last printed digit
+    (plus float rounding): a deleted, repeated or swapped row moves it by a whole period.
+    """
+    expected = t0 + np.arange(time.size, dtype=np.float64) / rate
+    quantum = np.array([_printed_quantum(cell) for cell in cells])
+    tolerance = 0.5 * quantum + 1e-12 * np.maximum(np.abs(expected), 1.0 / rate)
+    bad = np.flatnonzero(~(np.abs(time - expected) <= tolerance))
+    if bad.size:
+        row = int(bad[0])
+        raise TimeColumnError(
+            path,
+            f"line {first_line + row}: time {cells[row].strip()} s, but sample {row} at "
+            f"{rate} Hz from {t0} s is at {expected[row]!r} s: rows are missing, repeated "
+            "or out of order",
+        )
 
 
 def read_csv(
@@ -162,6 +196,12 @@ def read_csv(
         raise SamplingRateError(f"{file}: the file says {rate} Hz but fs={fs} Hz was given")
     data = values[:, 1:] if time_column else values
     names = columns[1:] if time_column else columns
+    if not names:
+        raise EmptyFileError(file, "a time column and no channel")
+    t0 = float(settings.get("t0_s", values[0, 0] if time_column else 0.0))
+    if time_column and "fs_hz" in settings:
+        cells = [line.split(",", 1)[0] for line in lines[header_index + 1 :]]
+        _check_time(cells[: len(values)], values[:, 0], rate, t0, file, header_index + 2)
     labels, units = [], []
     for name in names:
         match = _LABEL_UNIT.match(name)
@@ -174,7 +214,6 @@ def read_csv(
             f"{file}: line {header_index + 2 + row}, channel {labels[col]!r}: "
             f"{data[row, col]} is not a finite number"
         )
-    t0 = float(settings.get("t0_s", values[0, 0] if time_column else 0.0))
     return [
         Recording(
             data=data.T,

@@ -25,8 +25,9 @@ from pathlib import Path
 import numpy as np
 import pyedflib
 
-from myodrive.errors import FileFormatError
-from myodrive.io._common import existing_file
+from myodrive.errors import EmptyFileError, FileFormatError
+from myodrive.io._common import existing_file, quiet_stdout
+from myodrive.io.edf_check import EdfHeader, read_header
 from myodrive.recording import Recording
 
 _DIGITAL = {"edf": (-32768, 32767), "bdf": (-8388608, 8388607)}
@@ -118,38 +119,80 @@ def write_edf(recordings: list[Recording], path: str | Path, kind: str = "edf") 
     return file
 
 
+def _tagged_length(tag: re.Match[str] | None, available: int, per_record: int, file: Path) -> int:
+    """The sample count of myodrive's tag, checked against the records the file holds."""
+    if tag is None:
+        return available
+    stated = int(tag.group("n"))
+    if not available - per_record < stated <= available:
+        raise FileFormatError(
+            file,
+            f"the header's sample count (myodrive_n={stated}) disagrees with its "
+            f"{available // per_record} data records of {per_record} samples",
+        )
+    return stated
+
+
 def read_edf(path: str | Path) -> list[Recording]:
-    """Read an EDF(+) or BDF(+) file: one Recording per sampling rate."""
+    """Read an EDF(+) or BDF(+) file: one Recording per sampling rate.
+
+    The header is checked first (:func:`myodrive.io.edf_check.read_header`): the data
+    records it declares must fill the file exactly, and the sample count myodrive writes
+    in the "recording" field must fall in the last record.
+
+    Raises
+    ------
+    TruncatedFileError
+        The file ends before the declared data records.
+    FileFormatError
+        A malformed header, more data than declared, a sample count that disagrees.
+    EmptyFileError
+        No data record or no signal.
+    """
     file = existing_file(path)
+    header = read_header(file)
     try:
-        reader = pyedflib.EdfReader(str(file))
+        with quiet_stdout():
+            reader = pyedflib.EdfReader(str(file))
     except OSError as exc:
         raise FileFormatError(file, f"not a readable EDF/BDF file ({exc})") from exc
     try:
-        tag = _TAG.search(str(reader.recording_additional))
-        _, _, texts = reader.readAnnotations()
-        rates = reader.getSampleFrequencies()
-        groups: dict[float, list[int]] = {}
-        for index, rate in enumerate(rates):
-            groups.setdefault(float(rate), []).append(index)
-        recordings = []
-        for number, (rate, channels) in enumerate(sorted(groups.items(), reverse=True)):
-            rows = [reader.readSignal(i) for i in channels]
-            length = min(len(r) for r in rows)
-            if tag and len(groups) == 1:
-                length = min(length, int(tag.group("n")))
-            name = file.stem
-            recordings.append(
-                Recording(
-                    data=np.vstack([r[:length] for r in rows]),
-                    fs=rate,
-                    labels=tuple(reader.getLabel(i).strip() for i in channels),
-                    units=tuple(reader.getPhysicalDimension(i).strip() for i in channels),
-                    t0=float(tag.group("t0")) if tag else 0.0,
-                    name=name if len(groups) == 1 else f"{name}@{rate:g}Hz#{number}",
-                    metadata={"annotations": [str(t) for t in texts]},
-                )
-            )
+        with quiet_stdout():
+            return _read_open(file, reader, header)
     finally:
         reader.close()
+
+
+def _read_open(file: Path, reader: pyedflib.EdfReader, header: EdfHeader) -> list[Recording]:
+    tag = _TAG.search(header.recording)
+    _, _, texts = reader.readAnnotations()
+    rates = reader.getSampleFrequencies()
+    if len(rates) == 0:
+        raise EmptyFileError(file, "the file holds annotations and no signal")
+    signal_records = [
+        n for n, note in zip(header.samples_per_record, header.annotation, strict=True) if not note
+    ]
+    groups: dict[float, list[int]] = {}
+    for index, rate in enumerate(rates):
+        groups.setdefault(float(rate), []).append(index)
+    recordings = []
+    for number, (rate, channels) in enumerate(sorted(groups.items(), reverse=True)):
+        rows = [reader.readSignal(i) for i in channels]
+        per_record = signal_records[channels[0]]
+        expected = header.n_records * per_record
+        if any(len(r) != expected for r in rows):
+            raise FileFormatError(file, f"a signal at {rate} Hz does not fill its data records")
+        length = _tagged_length(tag if len(groups) == 1 else None, expected, per_record, file)
+        name = file.stem
+        recordings.append(
+            Recording(
+                data=np.vstack([r[:length] for r in rows]),
+                fs=rate,
+                labels=tuple(reader.getLabel(i).strip() for i in channels),
+                units=tuple(reader.getPhysicalDimension(i).strip() for i in channels),
+                t0=float(tag.group("t0")) if tag else 0.0,
+                name=name if len(groups) == 1 else f"{name}@{rate:g}Hz#{number}",
+                metadata={"annotations": [str(t) for t in texts]},
+            )
+        )
     return recordings

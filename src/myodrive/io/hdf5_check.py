@@ -19,7 +19,7 @@ from typing import TypeVar
 import h5py
 import numpy as np
 
-from myodrive.errors import FileFormatError, TruncatedFileError
+from myodrive.errors import EmptyFileError, FileFormatError, TruncatedFileError
 
 SIGNATURE = b"\x89HDF\r\n\x1a\n"
 DEFLATE_MAX_RATIO = 1100
@@ -130,6 +130,8 @@ def check_dataset(file: Path, dataset: h5py.Dataset, what: str) -> None:
             f"{what}: data of type {dataset.dtype} and shape {dataset.shape}, "
             "expected a 2-D numeric array",
         )
+    if 0 in dataset.shape:
+        raise EmptyFileError(file, f"{what}: data of shape {dataset.shape} holds no sample")
     size = file.stat().st_size
     declared = int(np.prod(dataset.shape, dtype=np.float64)) * dataset.dtype.itemsize
     if dataset.chunks is None or dataset.compression is None:
