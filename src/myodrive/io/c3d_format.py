@@ -9,15 +9,15 @@ float32 resolution (relative error <= 2**-24 per sample).
 from __future__ import annotations
 
 import json
-import struct
 from pathlib import Path
 from typing import Any
 
 import ezc3d
 import numpy as np
 
-from myodrive.errors import FileFormatError, TruncatedFileError
+from myodrive.errors import EmptyFileError, FileFormatError
 from myodrive.io._common import existing_file
+from myodrive.io.c3d_check import check_c3d
 from myodrive.recording import Recording
 
 FLOAT32_RELATIVE_RESOLUTION = 2.0**-24
@@ -58,59 +58,51 @@ def _parameter(params: dict[str, Any], group: str, name: str, default: object) -
     return value[0] if len(value) else default
 
 
-def _check_complete(file: Path) -> None:
-    """Refuse a C3D file shorter than its header's frame count (ezc3d reads what is there).
-
-    Header words (16-bit, 1-based): 1 parameter block, 2 points, 3 analog samples per
-    frame, 4-5 first and last frame, 7-8 scale (< 0: float data), 9 data start block.
-    Only little-endian files with fewer than 65535 frames are checked; longer files keep
-    their true count elsewhere.
-    """
-    blob = file.read_bytes()
-    if len(blob) < 512:
-        raise TruncatedFileError(file, f"{len(blob)} bytes: shorter than a C3D header block")
-    parameter_block = blob[0]
-    if len(blob) < parameter_block * 512 or blob[(parameter_block - 1) * 512 + 3] not in (84, 85):
-        return
-    points, analogs, first, last = struct.unpack_from("<HHHH", blob, 2)
-    (scale,) = struct.unpack_from("<f", blob, 12)
-    (data_start,) = struct.unpack_from("<H", blob, 16)
-    if last >= 65535 or last < first:
-        return
-    word = 4 if scale < 0 else 2
-    expected = (data_start - 1) * 512 + (last - first + 1) * (4 * points + analogs) * word
-    if len(blob) < expected:
-        raise TruncatedFileError(
-            file, f"{len(blob)} bytes, the header's {last - first + 1} frames need {expected}"
-        )
-
-
 def read_c3d(path: str | Path) -> list[Recording]:
-    """Read the analog channels of a C3D file as one Recording at the analog rate."""
+    """Read the analog channels of a C3D file as one Recording at the analog rate.
+
+    The header and parameter section are checked first (:func:`check_c3d`), so a damaged
+    file is refused before ezc3d reads it.
+
+    Raises
+    ------
+    TruncatedFileError
+        The file ends before its declared parameters or frames.
+    EmptyFileError
+        No analog channel.
+    FileFormatError
+        Any other damage or inconsistency.
+    """
     file = existing_file(path)
-    _check_complete(file)
+    check_c3d(file)
     try:
         c3d = ezc3d.c3d(str(file))
-    except (OSError, RuntimeError, ValueError) as exc:
+    except (OSError, RuntimeError, ValueError, IndexError, MemoryError) as exc:
         raise FileFormatError(file, f"not a readable C3D file ({exc})") from exc
     analogs = np.asarray(c3d["data"]["analogs"], dtype=np.float64)
     if analogs.size == 0:
-        raise FileFormatError(file, "the C3D file has no analog channels")
+        raise EmptyFileError(file, "the C3D file has no analog channels")
     params = c3d["parameters"]
     data = analogs.reshape(analogs.shape[-2], analogs.shape[-1])
-    labels = [str(label).strip() for label in params["ANALOG"]["LABELS"]["value"]]
-    units = list(params["ANALOG"].get("UNITS", {}).get("value", [""] * len(labels)))
-    units = [str(u).strip() for u in units] + [""] * (len(labels) - len(units))
-    rate = float(params["ANALOG"]["RATE"]["value"][0])
-    metadata_text = str(_parameter(params, "MYODRIVE", "METADATA", "{}"))
+    try:
+        labels = [str(label).strip() for label in params["ANALOG"]["LABELS"]["value"]]
+        units = list(params["ANALOG"].get("UNITS", {}).get("value", [""] * len(labels)))
+        units = [str(u).strip() for u in units] + [""] * (len(labels) - len(units))
+        rate = float(params["ANALOG"]["RATE"]["value"][0])
+        metadata = json.loads(str(_parameter(params, "MYODRIVE", "METADATA", "{}")) or "{}")
+        t0 = float(str(_parameter(params, "MYODRIVE", "T0_S", 0.0)))
+    except (KeyError, IndexError, ValueError, TypeError) as exc:
+        raise FileFormatError(file, f"C3D parameters unreadable ({exc})") from exc
+    if not isinstance(metadata, dict):
+        raise FileFormatError(file, "C3D parameter MYODRIVE:METADATA is not a JSON object")
     return [
         Recording(
-            data=data,
+            data=data[: len(labels)],
             fs=rate,
-            labels=tuple(labels),
-            units=tuple(units[: len(labels)]),
-            t0=float(str(_parameter(params, "MYODRIVE", "T0_S", 0.0))),
+            labels=tuple(labels[: data.shape[0]]),
+            units=tuple(units[: min(len(labels), data.shape[0])]),
+            t0=t0,
             name=str(_parameter(params, "MYODRIVE", "NAME", file.stem)),
-            metadata=json.loads(metadata_text) if metadata_text else {},
+            metadata=metadata,
         )
     ]

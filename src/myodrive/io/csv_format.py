@@ -122,6 +122,15 @@ def _rate_from_time(time: np.ndarray, path: Path) -> float:
     return 1.0 / period
 
 
+def _setting_number(settings: dict[str, Any], key: str, default: float, path: Path) -> float:
+    value = settings.get(key, default)
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise FileFormatError(path, f"the {key} line holds {value!r}, not a number")
+    if not np.isfinite(value):
+        raise FileFormatError(path, f"the {key} line holds {value!r}, not a finite number")
+    return float(value)
+
+
 def _printed_quantum(cell: str) -> float:
     """Place value [s] of the last printed digit of a time cell (``"0.125"`` -> 0.001)."""
     try:
@@ -198,7 +207,10 @@ def read_csv(
     names = columns[1:] if time_column else columns
     if not names:
         raise EmptyFileError(file, "a time column and no channel")
-    t0 = float(settings.get("t0_s", values[0, 0] if time_column else 0.0))
+    t0 = _setting_number(settings, "t0_s", values[0, 0] if time_column else 0.0, file)
+    metadata = settings.get("metadata") or {}
+    if not isinstance(metadata, dict):
+        raise FileFormatError(file, "the metadata line is not a JSON object")
     if time_column and "fs_hz" in settings:
         cells = [line.split(",", 1)[0] for line in lines[header_index + 1 :]]
         _check_time(cells[: len(values)], values[:, 0], rate, t0, file, header_index + 2)
@@ -222,7 +234,7 @@ def read_csv(
             units=tuple(units),
             t0=t0,
             name=str(settings.get("name", file.stem)),
-            metadata=settings.get("metadata", {}) or {},
+            metadata=metadata,
             missing_allowed=allow_missing,
         )
     ]

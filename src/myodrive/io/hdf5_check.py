@@ -86,6 +86,38 @@ def check_superblock(file: Path) -> None:
         )
 
 
+def check_global_heaps(file: Path) -> None:
+    """Refuse a global heap collection (where variable-length strings live) whose objects
+    do not tile it: the HDF5 library can loop for ever on such a collection.
+
+    A collection is ``GCOL``, version 1, three zero bytes, its size (8 bytes, >= 4096),
+    then objects: index (2), reference count (2), reserved (4), size (8), data padded to
+    8 bytes; index 0 is the free space that ends it.
+    """
+    blob = file.read_bytes()
+    at = blob.find(b"GCOL")
+    while at >= 0:
+        if blob[at + 4 : at + 8] == b"\x01\x00\x00\x00" and at + 16 <= len(blob):
+            (size,) = struct.unpack_from("<Q", blob, at + 8)
+            if size >= 4096 and at + size <= len(blob):
+                _check_collection(file, blob, at, size)
+        at = blob.find(b"GCOL", at + 4)
+
+
+def _check_collection(file: Path, blob: bytes, start: int, size: int) -> None:
+    pos, end = start + 16, start + size
+    while pos + 16 <= end:
+        index, _, _, length = struct.unpack_from("<HHIQ", blob, pos)
+        if index == 0:
+            return
+        step = 16 + (length + 7) // 8 * 8
+        if length == 0 or pos + step > end:
+            break
+        pos += step
+    if pos != end:
+        raise FileFormatError(file, f"damaged HDF5 global heap at byte {start}")
+
+
 def hard_link(file: Path, parent: h5py.Group, name: str, kind: type[_Node]) -> _Node:
     """``parent[name]`` reached through a hard link, and of type ``kind``.
 

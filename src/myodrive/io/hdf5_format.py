@@ -7,9 +7,11 @@ Layout::
         data               float64 (channels x samples), gzip-compressed, lossless
         attrs              name, fs_hz, t0_s, labels, units, metadata_json, missing_allowed
 
-Reading never leaves the file: external links, datasets with external storage and virtual
-datasets drawing on other files are refused, and so is a dataset whose declared size the
-file cannot hold (:mod:`myodrive.io.hdf5_check`), before anything is allocated.
+Text attributes are fixed-length UTF-8 strings and the file format is that of HDF5 1.8
+(metadata with checksums). Reading never leaves the file: external links, datasets with
+external storage and virtual datasets drawing on other files are refused, and so is a
+dataset whose declared size the file cannot hold (:mod:`myodrive.io.hdf5_check`), before
+anything is allocated.
 """
 
 from __future__ import annotations
@@ -23,18 +25,23 @@ import numpy as np
 
 from myodrive.errors import EmptyFileError, FileFormatError, MyodriveError, UnknownFormatError
 from myodrive.io._common import existing_file
-from myodrive.io.hdf5_check import check_dataset, check_superblock, hard_link
+from myodrive.io.hdf5_check import check_dataset, check_global_heaps, check_superblock, hard_link
 from myodrive.recording import Recording
 
 FORMAT_NAME = "myodrive"
 FORMAT_VERSION = 1
 
 
+def _fixed(text: str) -> np.bytes_:
+    """UTF-8 text as a fixed-length string: kept in the object header, no global heap."""
+    return np.bytes_(text.encode("utf-8"))
+
+
 def write_hdf5(recordings: list[Recording], path: str | Path) -> Path:
     """Write recordings with all metadata to an HDF5 file; returns the path."""
     file = Path(path)
-    with h5py.File(file, "w") as handle:
-        handle.attrs["format"] = FORMAT_NAME
+    with h5py.File(file, "w", libver=("v108", "v108")) as handle:
+        handle.attrs["format"] = _fixed(FORMAT_NAME)
         handle.attrs["format_version"] = FORMAT_VERSION
         group = handle.create_group("recordings")
         for index, rec in enumerate(recordings):
@@ -46,12 +53,12 @@ def write_hdf5(recordings: list[Recording], path: str | Path) -> Path:
                 compression="gzip" if rec.data.size > 1024 else None,
                 shuffle=rec.data.size > 1024,
             )
-            sub.attrs["name"] = rec.name
+            sub.attrs["name"] = _fixed(rec.name)
             sub.attrs["fs_hz"] = rec.fs
             sub.attrs["t0_s"] = rec.t0
-            sub.attrs["labels"] = json.dumps(list(rec.labels))
-            sub.attrs["units"] = json.dumps(list(rec.units))
-            sub.attrs["metadata_json"] = json.dumps(dict(rec.metadata), default=str)
+            sub.attrs["labels"] = _fixed(json.dumps(list(rec.labels)))
+            sub.attrs["units"] = _fixed(json.dumps(list(rec.units)))
+            sub.attrs["metadata_json"] = _fixed(json.dumps(dict(rec.metadata), default=str))
             sub.attrs["missing_allowed"] = bool(rec.missing_allowed)
     return file
 
@@ -103,7 +110,9 @@ def _recording(file: Path, group: h5py.Group, key: str) -> Recording:
 
 
 def _read_open(file: Path, handle: h5py.File) -> list[Recording]:
-    if handle.attrs.get("format") != FORMAT_NAME or "recordings" not in handle:
+    if "format" not in handle.attrs or _text(handle.attrs, "format") != FORMAT_NAME:
+        raise UnknownFormatError(file, "an HDF5 file, but not written by myodrive")
+    if "recordings" not in handle:
         raise UnknownFormatError(
             file, "an HDF5 file, but not in myodrive's layout (no /recordings group)"
         )
@@ -141,6 +150,7 @@ def read_hdf5(path: str | Path) -> list[Recording]:
     """
     file = existing_file(path)
     check_superblock(file)
+    check_global_heaps(file)
     try:
         with h5py.File(file, "r") as handle:
             recordings = _read_open(file, handle)

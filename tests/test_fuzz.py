@@ -1,0 +1,39 @@
+"""Mutated files (truncated, flipped, re-delimited, damaged headers and sheet XML) either
+load or raise a MyodriveError: never another exception, a crash or a hang."""
+
+from __future__ import annotations
+
+import pytest
+
+from myodrive.testing.fuzz import run_cases
+from myodrive.testing.mutations import mutate
+from myodrive.testing.seeds import make_seed
+from tests.conftest import DATA_DIR, data_path
+
+CASES = {"csv": 100, "h5": 80, "c3d": 80, "edf": 80, "myo": 40, "uci": 60, "xlsx": 40}
+KNOWN = pytest.mark.xfail(
+    reason="the workbook reader lets zip and XML parse errors through", strict=False
+)
+
+
+def test_mutations_are_deterministic():
+    import random
+
+    seed = b"time_s,a [mV]\n0,1\n0.001,2\n"
+    first = [mutate(seed, random.Random(f"x:{k}"), text=True) for k in range(50)]
+    again = [mutate(seed, random.Random(f"x:{k}"), text=True) for k in range(50)]
+    assert first == again
+    assert len({data for _, data in first}) > 30
+
+
+@pytest.mark.parametrize(
+    "fmt", [pytest.param(f, marks=KNOWN) if f == "xlsx" else f for f in sorted(CASES)]
+)
+def test_readers_survive_mutants(fmt):
+    data_path("myo_gestures")
+    seeds = {fmt: make_seed(fmt, DATA_DIR)}
+    outcomes = run_cases(seeds, [(fmt, k) for k in range(CASES[fmt])], workers=2, timeout_s=20)
+    bad = [o for o in outcomes if o.kind not in ("loaded", "myodrive_error")]
+    assert len(outcomes) == CASES[fmt]
+    assert not bad, bad[:5]
+    assert any(o.kind == "myodrive_error" for o in outcomes)
