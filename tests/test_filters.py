@@ -4,7 +4,6 @@ import math
 
 import numpy as np
 import pytest
-from pydantic import ValidationError
 
 from myodrive.errors import NonFiniteDataError, ParameterError
 from myodrive.preprocess import (
@@ -144,5 +143,5 @@ def test_filters_refuse_missing_samples_and_bad_parameters():
         Lowpass(cutoff_hz=60).offline(Recording(np.ones((1, 100)), 100.0, ("a",)))
     with pytest.raises(ParameterError):
         lowpass_from_edges(300.0, 200.0, 1000.0)
-    with pytest.raises(ValidationError, match="greater than 0"):
+    with pytest.raises(ParameterError, match="greater than 0"):
         Lowpass(cutoff_hz=-1)

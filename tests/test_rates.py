@@ -3,7 +3,6 @@ from fractions import Fraction
 
 import numpy as np
 import pytest
-from pydantic import ValidationError
 
 from myodrive.errors import ParameterError
 from myodrive.preprocess import Resample, TimeScale, rational_ratio
@@ -30,9 +29,9 @@ def test_paper_rates_after_time_scaling():
     )
     assert slow_emg.t0 == pytest.approx(0.5 * SLOW)
     assert TimeScale(slow_by=SLOW).offline(emg).fs == slow_emg.fs
-    with pytest.raises(ValidationError, match="exactly one"):
+    with pytest.raises(ParameterError, match="exactly one"):
         TimeScale()
-    with pytest.raises(ValidationError, match="exactly one"):
+    with pytest.raises(ParameterError, match="exactly one"):
         TimeScale(slow_by=2.0, length_ratio=4.0)
 
 

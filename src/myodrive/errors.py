@@ -42,6 +42,10 @@ class ParameterError(MyodriveError, ValueError):
     """A parameter is out of its bounds or of the wrong kind."""
 
 
+class SignalTooShortError(ParameterError):
+    """A recording is shorter than a processing step needs (a zero-phase filter's padding)."""
+
+
 class NotStreamableError(ParameterError):
     """A processing step needs the whole signal and has no causal streaming form."""
 

@@ -27,13 +27,22 @@ class OffsetRemoval(Step):
     baseline_s: float | None = Field(default=None, gt=0)
 
     def _offline(self, rec: Recording) -> Recording:
-        n = rec.n_samples if self.baseline_s is None else max(1, round(self.baseline_s * rec.fs))
+        n = rec.n_samples if self.baseline_s is None else samples_in(self.baseline_s, rec.fs)
         offset = rec.data[:, : min(n, rec.n_samples)].mean(axis=1, keepdims=True)
         return rec.with_data(rec.data - offset)
 
     def streamer(self, fs: float, n_channels: int) -> Streamer:
-        limit = None if self.baseline_s is None else max(1, round(self.baseline_s * fs))
+        limit = None if self.baseline_s is None else samples_in(self.baseline_s, fs)
         return _RunningOffset(fs, n_channels, limit)
+
+
+def samples_in(duration_s: float, fs: float, cap: int = 2**62) -> int:
+    """Number of samples (>= 1, at most ``cap``) in ``duration_s`` [s] at ``fs`` [Hz]."""
+    return max(1, min(cap, round(min(duration_s * fs, float(cap)))))
+
+
+MAX_WINDOW_SAMPLES = 10**7
+"""Longest streaming moving window [samples] (its history is held in memory)."""
 
 
 class _RunningOffset(Streamer):
@@ -83,7 +92,7 @@ class MovingWindow(Step):
 
     def n_window(self, fs: float) -> int:
         """Window length in samples at ``fs`` [Hz] (odd, >= 1)."""
-        n = max(1, round(self.window_s * fs))
+        n = samples_in(self.window_s, fs)
         return n if n % 2 else n + 1
 
     def _power(self, x: FloatArray) -> FloatArray:
@@ -93,13 +102,21 @@ class MovingWindow(Step):
         return np.sqrt(np.maximum(mean, 0.0)) if self.statistic == "rms" else mean
 
     def _offline(self, rec: Recording) -> Recording:
-        n = self.n_window(rec.fs)
+        # A centred window wider than 2 n_samples + 1 covers the whole recording from
+        # every sample, as that width does: the result is the same.
+        n = min(self.n_window(rec.fs), 2 * rec.n_samples + 1)
         half = n // 2
         padded = np.pad(self._power(rec.data), ((0, 0), (half, half)))
-        counts = np.convolve(np.ones(rec.n_samples), np.ones(n), mode="same")
+        k = np.arange(rec.n_samples)
+        counts = np.minimum(k + half, rec.n_samples - 1) - np.maximum(k - half, 0) + 1
         return rec.with_data(self._finish(window_sums(padded, n) / counts))
 
     def streamer(self, fs: float, n_channels: int) -> Streamer:
+        if self.n_window(fs) > MAX_WINDOW_SAMPLES:
+            raise ParameterError(
+                f"a moving window of {self.window_s} s at {fs} Hz holds {self.n_window(fs)} "
+                f"samples; streaming holds at most {MAX_WINDOW_SAMPLES}"
+            )
         return _TrailingWindow(self, fs, n_channels)
 
 

@@ -14,11 +14,12 @@ chunked streaming result must equal.
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
+from typing import Any
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict
+from pydantic import BaseModel, ConfigDict, ValidationError
 
-from myodrive.errors import LengthMismatchError, NonFiniteDataError
+from myodrive.errors import LengthMismatchError, NonFiniteDataError, ParameterError
 from myodrive.recording import FloatArray, Recording
 
 
@@ -62,6 +63,16 @@ class Step(BaseModel, ABC):
     """Base of every preprocessing step: validated settings, offline and streaming forms."""
 
     model_config = ConfigDict(frozen=True, extra="forbid")
+
+    def __init__(self, **settings: Any) -> None:
+        """Validate the settings; a value out of bounds raises :class:`ParameterError`."""
+        try:
+            super().__init__(**settings)
+        except ValidationError as exc:
+            problems = "; ".join(
+                f"{'.'.join(str(p) for p in err['loc'])}: {err['msg']}" for err in exc.errors()
+            )
+            raise ParameterError(f"{type(self).__name__}: {problems}") from exc
 
     def offline(self, rec: Recording) -> Recording:
         """Whole-recording form (zero-phase where it makes sense)."""

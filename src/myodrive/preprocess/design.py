@@ -11,7 +11,8 @@ specifications are halved in dB.
 from __future__ import annotations
 
 import math
-from typing import Literal
+from collections.abc import Callable
+from typing import Any, Literal
 
 import numpy as np
 from scipy import signal
@@ -20,6 +21,25 @@ from myodrive.errors import ParameterError
 from myodrive.recording import FloatArray, check_sampling_rate
 
 FilterFamily = Literal["butter", "cheby1", "cheby2", "ellip"]
+MAX_ORDER = 40
+"""Highest filter order designed (a specification needing more is refused)."""
+MAX_NOTCHES = 200
+"""Most notches in one cascade."""
+
+
+def _designed(what: str, function: Callable[..., Any], *args: Any, **kwargs: Any) -> Any:
+    """Run a scipy design function; numerical failure becomes a ParameterError."""
+    try:
+        with np.errstate(all="ignore"):
+            result = function(*args, **kwargs)
+    except (ValueError, ArithmeticError, np.linalg.LinAlgError) as exc:
+        raise ParameterError(f"{what}: the design fails numerically ({exc})") from exc
+    parts = result if isinstance(result, tuple) else (result,)
+    if not all(np.isfinite(np.asarray(part, dtype=np.float64)).all() for part in parts):
+        raise ParameterError(
+            f"{what}: the design is not finite; the frequencies are too extreme for the rate"
+        )
+    return result
 
 
 def _check_band(frequency_hz: float, fs: float, what: str) -> float:
@@ -83,7 +103,9 @@ def butter_sos(
         raise ParameterError(f"one edge needs btype 'low' or 'high', got {btype!r}")
     if zero_phase:
         wn = zero_phase_cutoff(wn, fs, order, btype)
-    return np.asarray(signal.butter(int(order), wn, btype=btype, fs=fs, output="sos"))
+    what = f"order-{order} {btype}-pass at {wn} Hz, fs = {fs} Hz"
+    sos = _designed(what, signal.butter, int(order), wn, btype=btype, fs=fs, output="sos")
+    return np.asarray(sos)
 
 
 def lowpass_from_edges(
@@ -138,15 +160,23 @@ def lowpass_from_edges(
     }
     if family not in orders:
         raise ParameterError(f"unknown filter family {family!r}; use one of {sorted(orders)}")
-    order, wn = orders[family](wp, ws, gpass, gstop, fs=fs)
+    what = f"{family} low-pass {wp}..{ws} Hz at fs = {fs} Hz"
+    order, wn = _designed(what, orders[family], wp, ws, gpass, gstop, fs=fs)
+    if not 1 <= order <= MAX_ORDER:
+        raise ParameterError(
+            f"{what}: the specification needs order {order}, more than {MAX_ORDER}; widen "
+            "the transition band or relax the ripple and attenuation"
+        )
     if family == "butter":
-        sos = signal.butter(order, wn, btype="low", fs=fs, output="sos")
+        sos = _designed(what, signal.butter, order, wn, btype="low", fs=fs, output="sos")
     elif family == "cheby1":
-        sos = signal.cheby1(order, gpass, wn, btype="low", fs=fs, output="sos")
+        sos = _designed(what, signal.cheby1, order, gpass, wn, btype="low", fs=fs, output="sos")
     elif family == "cheby2":
-        sos = signal.cheby2(order, gstop, wn, btype="low", fs=fs, output="sos")
+        sos = _designed(what, signal.cheby2, order, gstop, wn, btype="low", fs=fs, output="sos")
     else:
-        sos = signal.ellip(order, gpass, gstop, wn, btype="low", fs=fs, output="sos")
+        sos = _designed(
+            what, signal.ellip, order, gpass, gstop, wn, btype="low", fs=fs, output="sos"
+        )
     return np.asarray(sos), int(order)
 
 
@@ -162,7 +192,8 @@ def notch_sos(
     base_hz
         Mains frequency [Hz], 50 or 60 in practice.
     n_harmonics
-        Number of notches (1 = the fundamental only); None = every harmonic below fs/2.
+        Number of notches (1 = the fundamental only); None = every harmonic below fs/2
+        (at most :data:`MAX_NOTCHES`).
     quality
         Quality factor of each notch: -3 dB width = frequency / quality [Hz].
     """
@@ -171,13 +202,17 @@ def notch_sos(
     if quality <= 0:
         raise ParameterError(f"notch quality must be > 0, got {quality}")
     available = math.ceil(fs / 2.0 / base_hz) - 1
-    count = available if n_harmonics is None else int(n_harmonics)
-    if not 1 <= count <= available:
-        raise ParameterError(f"{count} harmonics of {base_hz} Hz: 1..{available} fit below fs/2")
+    limit = min(available, MAX_NOTCHES)
+    count = limit if n_harmonics is None else int(n_harmonics)
+    if not 1 <= count <= limit:
+        raise ParameterError(
+            f"{count} harmonics of {base_hz} Hz: 1..{limit} fit below fs/2 (at most {MAX_NOTCHES})"
+        )
     sections = []
     for k in range(1, count + 1):
-        b, a = signal.iirnotch(k * base_hz, quality, fs=fs)
-        sections.append(signal.tf2sos(b, a))
+        what = f"notch at {k * base_hz} Hz, fs = {fs} Hz"
+        b, a = _designed(what, signal.iirnotch, k * base_hz, quality, fs=fs)
+        sections.append(_designed(what, signal.tf2sos, b, a))
     return np.vstack(sections)
 
 

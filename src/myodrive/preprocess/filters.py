@@ -14,6 +14,7 @@ import numpy as np
 from pydantic import Field
 from scipy import signal
 
+from myodrive.errors import ParameterError, SignalTooShortError
 from myodrive.preprocess.base import Step, Streamer
 from myodrive.preprocess.design import (
     FilterFamily,
@@ -43,9 +44,33 @@ class SosStreamer(Streamer):
         return np.asarray(out)
 
 
+def zero_phase_padding(sos: FloatArray) -> int:
+    """Samples that forward-backward filtering pads each end with (scipy's default):
+    3 x the number of filter taps; a recording must be longer than that."""
+    taps = 2 * sos.shape[0] + 1
+    taps -= min(int((sos[:, 2] == 0).sum()), int((sos[:, 5] == 0).sum()))
+    return int(3 * taps)
+
+
 def _zero_phase(rec: Recording, sos: FloatArray, rectify: bool = False) -> Recording:
+    padding = zero_phase_padding(sos)
+    if rec.n_samples <= padding:
+        raise SignalTooShortError(
+            f"{rec.name!r} has {rec.n_samples} samples; this zero-phase filter pads "
+            f"{padding} samples at each end and needs at least {padding + 1} "
+            f"({(padding + 1) / rec.fs:g} s at {rec.fs:g} Hz): use a lower order, the "
+            "causal form, or a longer recording"
+        )
     data = np.abs(rec.data) if rectify else rec.data
-    return rec.with_data(signal.sosfiltfilt(sos, data, axis=-1))
+    try:
+        with np.errstate(all="ignore"):
+            filtered = signal.sosfiltfilt(sos, data, axis=-1)
+    except (np.linalg.LinAlgError, ValueError) as exc:
+        raise ParameterError(
+            f"{rec.name!r} at {rec.fs:g} Hz: the filter's initial state cannot be computed "
+            f"({exc}); its frequencies are too extreme for this rate"
+        ) from exc
+    return rec.with_data(filtered)
 
 
 class Bandpass(Step):

@@ -39,11 +39,18 @@ def antialias_fir(up: int, down: int) -> FloatArray:
     return np.asarray(taps * up)
 
 
+MAX_RATIO_TERM = 10_000
+"""Largest ``up`` or ``down`` of a resampling ratio (the FIR has 20 x that many taps)."""
+MAX_OUTPUT_SAMPLES = 10**8
+"""Most output samples per channel of one offline resampling."""
+
+
 class Resample(Step):
     """Rational resampling to ``fs_hz`` [Hz] with an anti-aliasing FIR.
 
     The output rate is ``fs_in * up / down`` with ``up / down`` the closest fraction to
-    the requested ratio with ``down <= max_denominator``. The relative difference between
+    the requested ratio with ``down <= max_denominator`` (and ``up, down <=``
+    :data:`MAX_RATIO_TERM`). The relative difference between
     requested and obtained rates must stay within ``tolerance``. Offline: zero-phase
     polyphase filtering (``scipy.signal.resample_poly``). Streaming: the same FIR applied
     causally, so the output lags by ``(len(fir) - 1) / 2`` samples of the upsampled rate.
@@ -56,7 +63,12 @@ class Resample(Step):
 
     def ratio(self, fs: float) -> Fraction:
         """The rational ratio used at input rate ``fs`` [Hz]."""
-        ratio = rational_ratio(fs, self.fs_hz, self.max_denominator)
+        ratio = rational_ratio(fs, self.fs_hz, min(self.max_denominator, MAX_RATIO_TERM))
+        if ratio.numerator > MAX_RATIO_TERM:
+            raise ParameterError(
+                f"{self.fs_hz} Hz from {fs} Hz needs up = {ratio.numerator}, more than "
+                f"{MAX_RATIO_TERM}: resample in several steps"
+            )
         obtained = fs * ratio.numerator / ratio.denominator
         if abs(obtained - self.fs_hz) > self.tolerance * self.fs_hz:
             raise ParameterError(
@@ -68,11 +80,20 @@ class Resample(Step):
     def _offline(self, rec: Recording) -> Recording:
         ratio = self.ratio(rec.fs)
         up, down = ratio.numerator, ratio.denominator
+        if up == down:
+            return rec
+        if rec.n_samples * up / down > MAX_OUTPUT_SAMPLES:
+            raise ParameterError(
+                f"resampling {rec.n_samples} samples by {up}/{down} gives more than "
+                f"{MAX_OUTPUT_SAMPLES} samples per channel"
+            )
         data = signal.resample_poly(rec.data, up, down, axis=-1)
         return rec.with_data(data, fs=rec.fs * up / down)
 
     def streamer(self, fs: float, n_channels: int) -> Streamer:
         ratio = self.ratio(fs)
+        if ratio == 1:
+            return _Relabel(fs, n_channels, fs)
         return PolyphaseStreamer(fs, n_channels, ratio.numerator, ratio.denominator)
 
 

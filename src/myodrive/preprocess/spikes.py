@@ -143,7 +143,9 @@ class SpikeDetector(Streamer):
         if polarity not in _POLARITY:
             raise ParameterError(f"polarity must be one of {sorted(_POLARITY)}, got {polarity!r}")
         self.threshold, self.release, self.t0 = float(threshold), float(release), float(t0)
-        self.gap = max(1, round(min_gap_s * fs))
+        if not np.isfinite(min_gap_s) or min_gap_s <= 0:
+            raise ParameterError(f"min_gap_s must be finite and > 0 s, got {min_gap_s}")
+        self.gap = max(1, round(min(min_gap_s * fs, 2.0**62)))
         self.polarity = _POLARITY[polarity]
         self.state = np.zeros((n_channels, _STATE))
         self.n_seen = 0
