@@ -30,12 +30,20 @@ class ChannelError(RecordingError):
     """A channel label is unknown, duplicated or empty."""
 
 
+class EmptyRecordingError(RecordingError):
+    """A recording would hold no channel or no sample: there is nothing to process."""
+
+
 class LengthMismatchError(RecordingError):
     """Arrays that must have the same length (channels, labels, samples) do not."""
 
 
 class ParameterError(MyodriveError, ValueError):
     """A parameter is out of its bounds or of the wrong kind."""
+
+
+class SignalTooShortError(ParameterError):
+    """A recording is shorter than a processing step needs (a zero-phase filter's padding)."""
 
 
 class NotStreamableError(ParameterError):
@@ -69,3 +77,8 @@ class EmptyFileError(FileFormatError):
 
 class TruncatedFileError(FileFormatError):
     """The file ends before the data its header declares."""
+
+
+class TimeColumnError(FileFormatError):
+    """A file's time column contradicts its sampling rate: rows deleted, repeated or
+    out of order."""
