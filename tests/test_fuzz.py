@@ -11,9 +11,6 @@ from myodrive.testing.seeds import make_seed
 from tests.conftest import DATA_DIR, data_path
 
 CASES = {"csv": 100, "h5": 80, "c3d": 80, "edf": 80, "myo": 40, "uci": 60, "xlsx": 40}
-KNOWN = pytest.mark.xfail(
-    reason="the workbook reader lets zip and XML parse errors through", strict=False
-)
 
 
 def test_mutations_are_deterministic():
@@ -26,9 +23,7 @@ def test_mutations_are_deterministic():
     assert len({data for _, data in first}) > 30
 
 
-@pytest.mark.parametrize(
-    "fmt", [pytest.param(f, marks=KNOWN) if f == "xlsx" else f for f in sorted(CASES)]
-)
+@pytest.mark.parametrize("fmt", sorted(CASES))
 def test_readers_survive_mutants(fmt):
     data_path("myo_gestures")
     seeds = {fmt: make_seed(fmt, DATA_DIR)}
