@@ -38,6 +38,8 @@ from myodrive.recording import FloatArray
 BUILTIN = "cockroach-ctr"
 WARMUP = 10
 PAPER_ITERATIONS = 15
+# settings a run may lack (added after runs were first saved; their defaults then apply)
+OPTIONAL_SETTINGS = ("angle", "levator", "depressor")
 
 
 @dataclass(frozen=True)
@@ -81,8 +83,9 @@ class FitSettings:
         Raises
         ------
         FileFormatError
-            The file is not valid UTF-8 JSON, not an object, lacks a field, has an unknown
-            one, or a field of the wrong type.
+            The file is not valid UTF-8 JSON, not an object, lacks a field (other than
+            those of :data:`OPTIONAL_SETTINGS`), has an unknown one, or a field of the wrong
+            type.
         """
         try:
             raw = json.loads(path.read_text(encoding="utf-8"))
@@ -91,6 +94,7 @@ class FitSettings:
         if not isinstance(raw, dict):
             raise FileFormatError(path, f"settings must be a JSON object, got {type(raw).__name__}")
         kinds = {f.name: type(getattr(cls(), f.name)) for f in fields(cls)}
+        raw = {**{name: getattr(cls(), name) for name in OPTIONAL_SETTINGS}, **raw}
         missing = sorted(set(kinds) - set(raw))
         unknown = sorted(set(raw) - set(kinds))
         if missing or unknown:
