@@ -48,12 +48,19 @@ def fit(
     remote: Annotated[
         str | None, typer.Option("--remote", help="HOST:PORT of a plant server.")
     ] = None,
+    token_file: Annotated[
+        Path | None,
+        typer.Option(
+            "--token-file", help="Shared secret of the plant server (else $MYODRIVE_PLANT_TOKEN)."
+        ),
+    ] = None,
     resume: Annotated[bool, typer.Option("--resume", help="Continue the run in --out.")] = False,
     as_json: Annotated[bool, typer.Option("--json", help="Print the summary as JSON.")] = False,
 ) -> None:
     """The paper's protocol: diagnostic, 10 warm-up evaluations, the optimiser, diagnostic
     again; every evaluation logged durably so --resume continues after a crash."""
     from myodrive.fitting.protocol import WARMUP, FitSettings, run_fit
+    from myodrive.fitting.remote import load_token
     from myodrive.fitting.report import write_report
 
     if transform not in TRANSFORMS:
@@ -68,6 +75,8 @@ def fit(
         iterations=iterations,
     )
     settings.check()
+    address = parse_address(remote) if remote else None
+    token = load_token(token_file) if remote else None
     total = WARMUP + 2 + budget
     columns = (
         TextColumn("{task.description}"),
@@ -88,7 +97,8 @@ def fit(
             settings,
             resume=resume,
             progress=report,
-            remote=parse_address(remote) if remote else None,
+            remote=address,
+            token=token,
         )
     write_report(out)
     if as_json:
@@ -119,21 +129,42 @@ def serve(
         str, typer.Option(help="standard, pulse or dynamic-exhaust.")
     ] = "standard",
     noise: Annotated[str, typer.Option(help="on or off.")] = "on",
+    token_file: Annotated[
+        Path | None,
+        typer.Option(
+            "--token-file",
+            help="Shared secret clients must prove (else $MYODRIVE_PLANT_TOKEN); required "
+            "beyond loopback.",
+        ),
+    ] = None,
+    timeout: Annotated[
+        float, typer.Option(help="Seconds a connection may idle or take to send a line.")
+    ] = 60.0,
+    max_connections: Annotated[int, typer.Option(help="Connections served at once.")] = 32,
 ) -> None:
     """Serve the simulated robot to ``myodrive fit --remote HOST:PORT`` until interrupted."""
-    from myodrive.fitting.remote import PlantServer
+    from myodrive.fitting.remote import PlantServer, ServerLimits, load_token
     from myodrive.insect.data import default_data
     from myodrive.insect.plant import SimulatedRobot
 
     if transform not in TRANSFORMS or noise not in ("on", "off"):
         raise ParameterError("--transform or --noise out of range")
+    token = load_token(token_file)
+    limits = ServerLimits(read_timeout_s=timeout, max_connections=max_connections)
+    limits.check()
+    if token is None:
+        PlantServer.check_host(host)
+        console.print(
+            f"warning: serving on {host} without a token: any local user can run evaluations "
+            "(--token-file or $MYODRIVE_PLANT_TOKEN)"
+        )
     plant = SimulatedRobot(
         default_data(),
         reference=reference,
         kind=TRANSFORMS[transform],  # type: ignore[arg-type]
         noise=noise == "on",
     )
-    with PlantServer(plant, host, port) as server:
+    with PlantServer(plant, host, port, token=token, limits=limits) as server:
         console.print(f"serving the simulated robot on {host}:{server.address[1]} (Ctrl-C stops)")
         try:
             server.serve_forever()

@@ -102,6 +102,7 @@ class _Runner:
         data: InsectData,
         progress: Callable[[int, float], None] | None,
         remote: tuple[str, int] | None = None,
+        token: bytes | None = None,
     ) -> None:
         self.settings = settings
         self.local = SimulatedRobot(
@@ -113,7 +114,7 @@ class _Runner:
         )
         self.plant: SimulatedRobot | RemotePlant = self.local
         if remote is not None:
-            self.plant = RemotePlant(*remote)
+            self.plant = RemotePlant(*remote, token=token)
             kind, reference = self.plant.space.kind, self.plant.reference_name
             if kind != settings.transform or reference != settings.reference:
                 raise ParameterError(
@@ -183,10 +184,11 @@ def run_fit(
     resume: bool = False,
     progress: Callable[[int, float], None] | None = None,
     remote: tuple[str, int] | None = None,
+    token: bytes | None = None,
 ) -> dict[str, Any]:
     """Run (or, with ``resume``, continue) the protocol in folder ``out``; returns the summary.
     With ``remote`` = (host, port) every evaluation goes to a plant server there
-    (:mod:`myodrive.fitting.remote`)."""
+    (:mod:`myodrive.fitting.remote`), authenticated with ``token`` when the server has one."""
     settings.check()
     out.mkdir(parents=True, exist_ok=True)
     saved = out / "settings.json"
@@ -199,7 +201,7 @@ def run_fit(
     saved.write_text(json.dumps(asdict(settings), indent=2))
     started = time.perf_counter()
     data = load_data(settings.data)
-    runner = _Runner(out, settings, data, progress, remote)
+    runner = _Runner(out, settings, data, progress, remote, token)
     space = runner.plant.space
     start = space.initial
     diag_seed = evaluation_seed(settings.seed, 0)
