@@ -13,7 +13,13 @@ import numpy as np
 import pytest
 
 from myodrive.fitting.protocol import FitSettings, run_fit
-from myodrive.fitting.remote import PlantServer, RemotePlant, RemotePlantError
+from myodrive.fitting.remote import (
+    TOKEN_ENV,
+    PlantServer,
+    RemotePlant,
+    RemotePlantError,
+    load_token,
+)
 from myodrive.insect.data import default_data
 from myodrive.insect.plant import SimulatedRobot
 
@@ -148,3 +154,33 @@ def test_fit_command_line_with_remote(server, tmp_path, capsys):
         with pytest.raises(SystemExit) as failed:
             run(["fit", "--out", str(tmp_path / "bad"), *bad])
         assert failed.value.code == 2 and needle in capsys.readouterr().err
+
+
+def test_fit_command_line_with_a_token(plant, tmp_path, capsys, monkeypatch):
+    from myodrive.cli.main import run
+
+    token_file = tmp_path / "token"
+    token_file.write_text("correct horse battery staple\n")
+    srv = PlantServer(plant, "127.0.0.1", 0, token=load_token(token_file))
+    threading.Thread(target=srv.serve_forever, daemon=True).start()
+    host, port = srv.address
+    fit = ["fit", "--remote", f"{host}:{port}", "--optimizer", "random", "--budget", "4"]
+    try:
+        with pytest.raises(SystemExit) as done:
+            run([*fit, "--token-file", str(token_file), "--out", str(tmp_path / "a"), "--json"])
+        assert done.value.code == 0
+        assert json.loads(capsys.readouterr().out)["evaluations"] == 16
+        for token, needle in (
+            ("a different token, as long", "wrong MAC"),
+            (None, "requires a token"),
+        ):
+            if token is None:
+                monkeypatch.delenv(TOKEN_ENV, raising=False)
+            else:
+                monkeypatch.setenv(TOKEN_ENV, token)
+            with pytest.raises(SystemExit) as refused:
+                run([*fit, "--out", str(tmp_path / needle)])
+            assert refused.value.code == 2 and needle in capsys.readouterr().err
+    finally:
+        srv.shutdown()
+        srv.server_close()

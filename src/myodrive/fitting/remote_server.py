@@ -334,7 +334,12 @@ class _Handler(socketserver.BaseRequestHandler):
     def _answer(self, line: bytes) -> tuple[bytes, bool]:
         """The reply to one line, and whether it is an evaluation's."""
         server = self.plant_server
-        mac, payload = unframe(line)
+        try:
+            mac, payload = unframe(line)
+        except ProtocolError as exc:
+            if server.token is None:
+                raise
+            raise FatalProtocolError(f"request not authenticated ({exc})") from exc
         expected = sign(server.token, "request", self.nonce, self.client_nonce, self.seq, payload)
         if server.token is not None and not verify(expected, mac):
             raise FatalProtocolError("request not authenticated (wrong or missing MAC)")
