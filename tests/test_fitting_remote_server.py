@@ -336,7 +336,7 @@ def test_stored_answers_are_bounded_in_bytes(plant):
         raw.hello()
         tracemalloc.start()
         before, _ = tracemalloc.get_traced_memory()
-        for i in range(6):  # about 4.5 MB of JSON each
+        for i in range(6):  # 2.8 MB of JSON each
             assert "angle_deg" in raw.evaluate(i, [start], [i], trajectories=True)["trajectories"]
             assert server.cached_bytes <= 5 * 2**20
         held, _ = tracemalloc.get_traced_memory()

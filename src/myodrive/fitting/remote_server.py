@@ -53,7 +53,7 @@ class ServerLimits:
     max_batch
         Most vectors in one request (the client splits larger batches).
     max_trajectory_batch
-        Most vectors in one request with trajectories (each about 4.5 MB of JSON).
+        Most vectors in one request with trajectories (each about 2.8 MB of JSON).
     read_timeout_s
         Longest wait for a complete request line, or for a reply to be taken [s].
     max_connections
