@@ -32,7 +32,10 @@ TOKEN = b"correct horse battery staple"
 
 @pytest.fixture(scope="module")
 def plant():
-    return SimulatedRobot(default_data(), reference="quarter")
+    robot = SimulatedRobot(default_data(), reference="quarter")
+    robot.evaluate(robot.space.initial, seeds=[0], trajectories=True)  # compiled before timing
+    robot.evaluate(robot.space.initial, seeds=[0])
+    return robot
 
 
 @contextmanager
@@ -49,7 +52,7 @@ def serving(plant, token=TOKEN, host="127.0.0.1", **limits):
 class Raw:
     """A hand-driven connection that signs its frames with ``token`` (or sends ``mac``)."""
 
-    def __init__(self, server, token=TOKEN, timeout=10.0):
+    def __init__(self, server, token=TOKEN, timeout=60.0):
         self.sock = socket.create_connection(("127.0.0.1", server.address[1]), timeout=timeout)
         self.file = self.sock.makefile("rb")
         self.greeting = json.loads(self.file.readline())
@@ -295,6 +298,15 @@ def test_an_idle_or_half_sent_connection_is_dropped(plant):
         client = RemotePlant(*server.address, timeout_s=10, token=TOKEN)
         time.sleep(0.8)  # dropped while idle: the client reconnects by itself
         assert client.evaluate(plant.space.initial, seeds=[1]).errors[0] > 0
+    with serving(plant, read_timeout_s=30, hello_timeout_s=0.3) as server:
+        stranger = Raw(server)
+        client = RemotePlant(*server.address, timeout_s=10, token=TOKEN)
+        started = time.monotonic()
+        assert stranger.closed()  # no hello: the slot is freed soon
+        assert time.monotonic() - started < 3
+        time.sleep(0.5)  # said hello: the longer timeout holds
+        assert client.evaluate(plant.space.initial, seeds=[1]).errors[0] > 0
+        assert server.evaluations == 1
 
 
 def test_connections_are_capped(plant):

@@ -56,6 +56,9 @@ class ServerLimits:
         Most vectors in one request with trajectories (each about 2.8 MB of JSON).
     read_timeout_s
         Longest wait for a complete request line, or for a reply to be taken [s].
+    hello_timeout_s
+        Longest wait for the hello of a new connection [s] (at most ``read_timeout_s``), so
+        peers without the token hold a connection slot briefly.
     max_connections
         Connections served at once; further ones are refused.
     cache_bytes
@@ -68,6 +71,7 @@ class ServerLimits:
     max_batch: int = 4096
     max_trajectory_batch: int = 4
     read_timeout_s: float = 60.0
+    hello_timeout_s: float = 10.0
     max_connections: int = 32
     cache_bytes: int = 64 * 2**20
     chunk_vectors: int = 128
@@ -77,8 +81,8 @@ class ServerLimits:
         counts = (self.max_line_bytes, self.max_batch, self.max_trajectory_batch)
         if min(*counts, self.max_connections, self.cache_bytes) < 1:
             raise ParameterError("server limits must be positive")
-        if not self.read_timeout_s > 0:
-            raise ParameterError(f"read timeout must be > 0 s, got {self.read_timeout_s}")
+        if not min(self.read_timeout_s, self.hello_timeout_s) > 0:
+            raise ParameterError("read and hello timeouts must be > 0 s")
         if self.chunk_vectors < LANES or self.chunk_vectors % LANES:
             raise ParameterError(f"chunk_vectors must be a multiple of {LANES}")
 
@@ -295,7 +299,8 @@ class _Handler(socketserver.BaseRequestHandler):
         limits = server.limits
         greeting = {"protocol": PROTOCOL, "nonce": self.nonce.hex()}
         greeting["auth"] = AUTH if server.token is not None else "none"
-        reader = LineReader(self.sock, limits.max_line_bytes, limits.read_timeout_s)
+        hello_s = min(limits.hello_timeout_s, limits.read_timeout_s)
+        reader = LineReader(self.sock, limits.max_line_bytes, hello_s)
         try:
             self._send_line(json.dumps(greeting).encode() + b"\n")
             while True:
@@ -305,6 +310,8 @@ class _Handler(socketserver.BaseRequestHandler):
                 self.seq += 1
                 if not self._serve(line):
                     return
+                if self.client is not None:
+                    reader.timeout_s = limits.read_timeout_s
         except ProtocolError as exc:  # a line too long: refused unread
             self.seq += 1
             self._reply({"error": str(exc)})
