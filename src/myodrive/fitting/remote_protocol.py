@@ -5,7 +5,9 @@ Connection
     The server opens with an unsigned greeting line
     ``{"protocol": "myodrive-plant/2", "nonce": <32 hex digits>, "auth": "hmac-sha256"}``
     (``"auth": "none"`` when it runs without a token, on loopback only). A server at its
-    connection cap sends ``{"error": ...}`` instead and closes.
+    connection cap sends ``{"error": ...}`` instead and closes. A connection that sends no
+    hello within the server's hello timeout, or no complete line within its read timeout,
+    is closed without a word (the client reconnects).
 Frames
     Every later line, in both directions, is ``<mac> <json>\\n``: the MAC in hex (or ``-``
     without a token), one space, one JSON object in UTF-8. The request MAC is
