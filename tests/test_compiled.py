@@ -1,8 +1,10 @@
-"""Where the compiled kernels are cached: beside the sources, or in the user's cache folder
-when the package folder cannot be written (an installed, read-only package)."""
+"""Where the compiled kernels are cached: a user cache folder keyed by the sources the
+kernels can reach, so a change to any of them (not only the kernel's own file) recompiles,
+and an installed read-only package does not recompile on every run."""
 
 import json
 import os
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -12,47 +14,60 @@ import pytest
 import myodrive
 from myodrive import compiled
 
-SRC = str(Path(myodrive.__file__).resolve().parents[1])
+PACKAGE = Path(myodrive.__file__).resolve().parent
+SRC = str(PACKAGE.parent)
 
 
-def test_a_read_only_package_folder_caches_in_the_user_cache(tmp_path):
-    package = tmp_path / "site-packages" / "myodrive"
-    package.mkdir(parents=True)
-    package.chmod(0o555)
-    try:
-        if os.access(package, os.W_OK):
-            pytest.skip("a privileged user can write a read-only folder")
-        environ = {"XDG_CACHE_HOME": str(tmp_path / "cache")}
-        expected = tmp_path / "cache" / "myodrive" / "numba"
-        assert compiled.cache_dir(package, environ) == expected
-        compiled.configure(environ, package)
-        assert environ["NUMBA_CACHE_DIR"] == str(expected)
-    finally:
-        package.chmod(0o755)
+@pytest.fixture
+def package_copy(tmp_path):
+    copy = tmp_path / "myodrive"
+    shutil.copytree(PACKAGE, copy, ignore=shutil.ignore_patterns("__pycache__"))
+    return copy
 
 
-def test_the_users_choice_and_a_writable_folder_are_left_alone(tmp_path, monkeypatch):
-    assert compiled.cache_dir(tmp_path, {}) is None  # writable: numba's default
+def _touch(path: Path, line: str) -> None:
+    path.write_text(path.read_text() + line)
+
+
+def test_the_digest_follows_what_the_kernels_reach(package_copy):
+    sources = {
+        p.relative_to(package_copy).as_posix() for p in compiled.kernel_sources(package_copy)
+    }
+    # the compiled laws the orthosis kernel calls, the layout constants it reads, the ADC
+    assert {"exo/kernel.py", "exo/laws.py", "exo/layout.py", "adc.py"} <= sources
+    assert "cli/main.py" not in sources and "io/labels.py" not in sources
+    before = compiled.sources_digest(package_copy)
+    _touch(package_copy / "cli" / "main.py", "\n# a comment\n")
+    assert compiled.sources_digest(package_copy) == before  # kernels unaffected
+    _touch(package_copy / "exo" / "laws.py", "\nSOMETHING = 1.0\n")
+    changed = compiled.sources_digest(package_copy)
+    assert changed != before
+    _touch(package_copy / "exo" / "layout.py", "\nOTHER = 2\n")
+    assert compiled.sources_digest(package_copy) not in (before, changed)
+
+
+def test_the_users_choice_is_left_alone_and_xdg_is_honoured(tmp_path, monkeypatch):
     environ = {"NUMBA_CACHE_DIR": "/somewhere"}
-    compiled.configure(environ, tmp_path / "absent")
+    compiled.configure(environ, PACKAGE)
     assert environ == {"NUMBA_CACHE_DIR": "/somewhere"}
+    digest = compiled.sources_digest(PACKAGE)
+    environ = {"XDG_CACHE_HOME": str(tmp_path / "xdg")}
+    compiled.configure(environ, PACKAGE)
+    assert environ["NUMBA_CACHE_DIR"] == str(tmp_path / "xdg" / "myodrive" / "numba" / digest)
+    assert Path(environ["NUMBA_CACHE_DIR"]).is_dir()
     monkeypatch.setenv("HOME", str(tmp_path))
-    unwritable = tmp_path / "absent"  # os.access is False for a missing folder
-    assert compiled.cache_dir(unwritable, {}) == tmp_path / ".cache" / "myodrive" / "numba"
     relative = {"XDG_CACHE_HOME": "relative/cache"}  # not absolute: ignored, as XDG says
-    assert compiled.cache_dir(unwritable, relative) == tmp_path / ".cache" / "myodrive" / "numba"
+    expected = tmp_path / ".cache" / "myodrive" / "numba" / digest
+    assert compiled.cache_dir(PACKAGE, relative) == expected
+    blocked = tmp_path / "file"
+    blocked.write_text("")
+    environ = {"XDG_CACHE_HOME": str(blocked)}  # cannot be created: numba's own choice
+    compiled.configure(environ, PACKAGE)
+    assert "NUMBA_CACHE_DIR" not in environ
 
 
 PROBE = """
-import json, os, sys
-from pathlib import Path
-if sys.argv[1] == "read-only":
-    real = os.access
-    def access(path, mode, **kw):
-        if mode == os.W_OK and Path(path).name == "myodrive":
-            return False
-        return real(path, mode, **kw)
-    os.access = access
+import json, os
 import myodrive
 from myodrive.adc import quantise
 quantise(0.3, 0.1, -1.0, 1.0)
@@ -61,17 +76,13 @@ print(json.dumps({"env": os.environ.get("NUMBA_CACHE_DIR"), "numba": numba.confi
 """
 
 
-@pytest.mark.parametrize("folder", ["read-only", "writable"])
-def test_a_fresh_process_caches_its_kernels_where_the_folder_allows(tmp_path, folder):
+def test_a_fresh_process_caches_its_kernels_in_the_digest_folder(tmp_path):
     env = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}
     env.update(PYTHONPATH=SRC, XDG_CACHE_HOME=str(tmp_path))
     done = subprocess.run(
-        [sys.executable, "-c", PROBE, folder], env=env, capture_output=True, text=True, check=True
+        [sys.executable, "-c", PROBE], env=env, capture_output=True, text=True, check=True
     )
     seen = json.loads(done.stdout)
-    user_cache = tmp_path / "myodrive" / "numba"
-    if folder == "read-only":
-        assert seen == {"env": str(user_cache), "numba": str(user_cache)}
-        assert any(user_cache.rglob("adc.quantise-*.nbi"))  # the kernel was cached there
-    else:
-        assert seen["env"] is None and not user_cache.exists()
+    folder = tmp_path / "myodrive" / "numba" / compiled.sources_digest(PACKAGE)
+    assert seen == {"env": str(folder), "numba": str(folder)}
+    assert any(folder.rglob("adc.quantise-*.nbi"))  # the kernel was cached there
