@@ -7,7 +7,7 @@ import time
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from myodrive.errors import MyodriveError, SignalTooShortError
@@ -76,6 +76,8 @@ def _run(kind, params, n, fs, channels):
 
 @settings(max_examples=250, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(cases())
+@example((Notch, {"base_hz": 1.0000000000000003e-09, "quality": 1.0}, 1, 1e300, 1))  # inf count
+@example((Resample, {"fs_hz": 179769314.0, "max_denominator": 1}, 1, 1e-300, 1))  # inf ratio
 def test_every_step_returns_or_raises_a_myodrive_error_quickly(case):
     started = time.monotonic()
     with contextlib.suppress(MyodriveError):

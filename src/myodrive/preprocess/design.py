@@ -201,7 +201,8 @@ def notch_sos(
     _check_band(base_hz, fs, "notch frequency")
     if quality <= 0:
         raise ParameterError(f"notch quality must be > 0, got {quality}")
-    available = math.ceil(fs / 2.0 / base_hz) - 1
+    ratio = fs / 2.0 / base_hz  # may overflow to inf for extreme rates: then capped
+    available = math.ceil(ratio) - 1 if math.isfinite(ratio) else MAX_NOTCHES
     limit = min(available, MAX_NOTCHES)
     count = limit if n_harmonics is None else int(n_harmonics)
     if not 1 <= count <= limit:

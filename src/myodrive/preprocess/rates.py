@@ -25,7 +25,10 @@ def rational_ratio(fs_in: float, fs_out: float, max_denominator: int = 1000) -> 
     """
     fs_in = check_sampling_rate(fs_in, "input rate")
     fs_out = check_sampling_rate(fs_out, "output rate")
-    ratio = Fraction(fs_out / fs_in).limit_denominator(max_denominator)
+    quotient = fs_out / fs_in
+    if not math.isfinite(quotient):
+        raise ParameterError(f"{fs_out} Hz from {fs_in} Hz: the ratio of the rates overflows")
+    ratio = Fraction(quotient).limit_denominator(max_denominator)
     if ratio <= 0:
         raise ParameterError(f"{fs_out} Hz from {fs_in} Hz has no usable rational ratio")
     return ratio
@@ -97,6 +100,9 @@ class Resample(Step):
         return PolyphaseStreamer(fs, n_channels, ratio.numerator, ratio.denominator)
 
 
+_OUTPUTS_PER_BATCH = 4096  # outputs computed at once (memory: batch x keep per channel)
+
+
 class PolyphaseStreamer(Streamer):
     """Causal rational resampler: upsample by ``up``, FIR, keep every ``down``-th sample.
 
@@ -123,11 +129,25 @@ class PolyphaseStreamer(Streamer):
         indices = np.arange(self.next_out, last_out + 1)
         self.next_out = last_out + 1
         self.history = extended[:, -self.keep :]
-        if indices.size == 0:
-            return np.empty((self.n_channels, 0))
-        full = signal.upfirdn(self.fir, extended, self.up, 1, axis=-1)
-        local = indices * self.down - first_input * self.up
-        return np.asarray(full[:, local])
+        out = np.empty((self.n_channels, indices.size))
+        for start in range(0, indices.size, _OUTPUTS_PER_BATCH):
+            part = indices[start : start + _OUTPUTS_PER_BATCH]
+            out[:, start : start + part.size] = self._outputs(extended, first_input, part)
+        return out
+
+    def _outputs(self, extended: FloatArray, first_input: int, indices: np.ndarray) -> FloatArray:
+        """FIR outputs at upsampled indices ``indices * down``, each from the ``keep``
+        inputs it reaches: y[j] = sum_t fir[j - up i + ... ] (polyphase, zeros skipped)."""
+        j = indices * self.down
+        newest = j // self.up  # global index of the newest input each output uses
+        phase = j - newest * self.up
+        taps = np.arange(self.keep)
+        tap_index = phase[:, None] + taps[None, :] * self.up
+        coeff = np.where(
+            tap_index < self.fir.size, self.fir[np.minimum(tap_index, self.fir.size - 1)], 0.0
+        )
+        local = (newest - first_input)[:, None] - taps[None, :]
+        return np.asarray(np.einsum("cmt,mt->cm", extended[:, local], coeff))
 
 
 class TimeScale(Step):
