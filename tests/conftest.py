@@ -7,8 +7,17 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import settings
 
 from myodrive.recording import Recording
+
+# In CI the property tests draw the same examples every run (a landing must not depend on
+# luck); locally they explore new ones each run. HYPOTHESIS_PROFILE=explore forces that.
+settings.register_profile("ci", derandomize=True, print_blob=True)
+settings.register_profile("explore")
+settings.load_profile(
+    os.environ.get("HYPOTHESIS_PROFILE", "ci" if os.environ.get("CI") else "explore")
+)
 
 DATA_DIR = Path(
     os.environ.get("MYODRIVE_DATA", Path(__file__).resolve().parents[1].parent / "shared" / "data")
