@@ -28,3 +28,27 @@ def test_a_failing_file_is_skipped_and_the_rest_finished():
     assert run.exit_code == EXIT_SKIPPED
     assert run.summary()["files_skipped"] == 3
     assert run_over_files(files[:1], evaluate).exit_code == 0
+
+
+def test_a_myo_folder_with_a_broken_file_loads_the_rest(tmp_path):
+    import shutil
+
+    import pytest
+
+    from myodrive import io
+    from myodrive.errors import ParameterError
+    from myodrive.io.folders import SkippedFileWarning
+    from tests.conftest import data_path
+
+    source = data_path("myo_gestures", "myo_dataset")
+    for name in ("R_0_C_0_EMG.csv", "R_1_C_0_EMG.csv"):
+        shutil.copy(source / name, tmp_path / name)
+    (tmp_path / "R_2_C_0_EMG.csv").write_text("1,2,3\n")
+    with pytest.warns(SkippedFileWarning, match="skipped R_2_C_0_EMG.csv: .*3 fields"):
+        recordings = io.read(tmp_path)
+    assert [r.name for r in recordings] == ["R0_C0", "R1_C0"]
+    assert recordings[0].metadata["skipped_files"][0]["file"] == "R_2_C_0_EMG.csv"
+    for name in ("R_0_C_0_EMG.csv", "R_1_C_0_EMG.csv"):
+        (tmp_path / name).write_text("x\n")
+    with pytest.raises(ParameterError, match="no Myo file could be read"):
+        io.read(tmp_path)

@@ -18,6 +18,11 @@ from typing import Any, Generic, TypeVar
 
 from myodrive.errors import MyodriveError
 
+
+class SkippedFileWarning(UserWarning):
+    """A file of a folder was skipped; the message names it and the reason."""
+
+
 EXIT_SKIPPED = 3  # a folder command's exit code when files were skipped (2: an error)
 log = logging.getLogger("myodrive.folders")
 T = TypeVar("T")
@@ -61,6 +66,9 @@ class FolderRun(Generic[T]):
 
 def run_over_files(files: Iterable[Path], evaluate: Callable[[Path], T]) -> FolderRun[T]:
     """``evaluate(file)`` for every file, in order; a failing file is skipped, not fatal.
+
+    Warnings raised while a file is evaluated are collected in ``FolderRun.warnings``
+    (by file name) instead of being shown; the caller reports them.
 
     An input error (:class:`MyodriveError`, or the file unreadable: ``OSError``) skips the
     file with its message. Any other exception is a fault in myodrive: the file is skipped

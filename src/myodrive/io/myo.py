@@ -9,12 +9,14 @@ not documented, so they are kept as numbers.
 from __future__ import annotations
 
 import re
+import warnings
 from pathlib import Path
 
 import numpy as np
 
 from myodrive.errors import FileFormatError, ParameterError
 from myodrive.io._common import existing_file, parse_float, read_text_lines
+from myodrive.io.folders import SkippedFileWarning, run_over_files
 from myodrive.recording import Recording
 
 RATE_HZ = 200.0
@@ -64,12 +66,37 @@ def load_myo_csv(path: str | Path) -> list[Recording]:
 
 
 def load_myo_dataset(folder: str | Path) -> list[Recording]:
-    """Every ``R_*_C_*_EMG.csv`` in ``folder``, sorted by class then repetition."""
+    """Every ``R_*_C_*_EMG.csv`` in ``folder``, sorted by class then repetition.
+
+    A file that cannot be read is skipped with a :class:`~myodrive.io.folders.SkippedFileWarning`
+    naming it and the reason, and listed in every recording's ``metadata["skipped_files"]``;
+    the others load.
+
+    Raises
+    ------
+    ParameterError
+        The folder holds no such file, or none of them could be read (the reasons listed).
+    """
     directory = Path(folder)
     if not directory.is_dir():
         raise FileNotFoundError(f"{directory}: no such folder")
-    files = [p for p in directory.iterdir() if looks_like_myo(p)]
+    files = sorted(p for p in directory.iterdir() if looks_like_myo(p))
     if not files:
         raise ParameterError(f"{directory}: no R_<r>_C_<c>_EMG.csv files")
-    recordings = [rec for p in files for rec in load_myo_csv(p)]
+    run = run_over_files(files, load_myo_csv)
+    skipped = [s.as_dict() for s in run.skipped]
+    for name, messages in run.warnings.items():
+        for message in messages:
+            warnings.warn(f"{name}: {message}", UserWarning, stacklevel=2)
+    for entry in skipped:
+        warnings.warn(
+            f"skipped {entry['file']}: {entry['reason']}", SkippedFileWarning, stacklevel=2
+        )
+    if not run.results:
+        raise ParameterError(f"{directory}: no Myo file could be read: {skipped}")
+    recordings = [
+        rec.replace(metadata={**rec.metadata, "skipped_files": skipped})
+        for _, recs in run.results
+        for rec in recs
+    ]
     return sorted(recordings, key=lambda r: (r.metadata["gesture_class"], r.metadata["repetition"]))
