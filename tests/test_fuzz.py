@@ -32,3 +32,18 @@ def test_readers_survive_mutants(fmt):
     assert len(outcomes) == CASES[fmt]
     assert not bad, bad[:5]
     assert any(o.kind == "myodrive_error" for o in outcomes)
+
+
+@pytest.mark.parametrize(
+    ("fmt", "case"),
+    [
+        ("edf", 5201),  # an annotation signal in a file not marked EDF+: IndexError once
+        ("csv", 2974),  # a time cell "0E+..." with an exponent past float range
+    ],
+)
+def test_mutants_once_found_by_the_long_run(tmp_path, fmt, case):
+    from myodrive.testing.fuzz import read_case
+
+    data_path("myo_gestures")
+    outcome = read_case(make_seed(fmt, DATA_DIR), case, tmp_path)
+    assert outcome.kind in ("loaded", "myodrive_error"), outcome

@@ -19,6 +19,7 @@ written with 17 significant digits, so a round trip is exact.
 from __future__ import annotations
 
 import json
+import math
 import re
 from decimal import Decimal, InvalidOperation
 from pathlib import Path
@@ -137,7 +138,9 @@ def _printed_quantum(cell: str) -> float:
         exponent = Decimal(cell.strip()).as_tuple().exponent
     except InvalidOperation:
         return 0.0
-    return 10.0**exponent if isinstance(exponent, int) else 0.0
+    if not isinstance(exponent, int):
+        return 0.0
+    return 10.0**exponent if exponent < 300 else math.inf  # "0E+500" is 0 with no precision
 
 
 def _check_time(
@@ -150,6 +153,11 @@ def _check_time(
     """
     expected = t0 + np.arange(time.size, dtype=np.float64) / rate
     quantum = np.array([_printed_quantum(cell) for cell in cells])
+    if not np.isfinite(quantum).all():
+        row = int(np.flatnonzero(~np.isfinite(quantum))[0])
+        raise TimeColumnError(
+            path, f"line {first_line + row}: time {cells[row].strip()!r} has no usable precision"
+        )
     tolerance = 0.5 * quantum + 1e-12 * np.maximum(np.abs(expected), 1.0 / rate)
     bad = np.flatnonzero(~(np.abs(time - expected) <= tolerance))
     if bad.size:

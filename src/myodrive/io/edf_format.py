@@ -172,6 +172,13 @@ def _read_open(file: Path, reader: pyedflib.EdfReader, header: EdfHeader) -> lis
     signal_records = [
         n for n, note in zip(header.samples_per_record, header.annotation, strict=True) if not note
     ]
+    if len(rates) != len(signal_records):
+        raise FileFormatError(
+            file,
+            f"{len(signal_records)} signals besides annotations in the header, but "
+            f"{len(rates)} read: an 'EDF Annotations' signal in a file not marked EDF+ "
+            "('EDF+C' or 'EDF+D' in the reserved header field)",
+        )
     groups: dict[float, list[int]] = {}
     for index, rate in enumerate(rates):
         groups.setdefault(float(rate), []).append(index)
