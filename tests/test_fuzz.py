@@ -35,15 +35,19 @@ def test_readers_survive_mutants(fmt):
 
 
 @pytest.mark.parametrize(
-    ("fmt", "case"),
+    ("fmt", "case", "salt"),
     [
-        ("edf", 5201),  # an annotation signal in a file not marked EDF+: IndexError once
-        ("csv", 2974),  # a time cell "0E+..." with an exponent past float range
+        ("edf", 5201, 0),  # an annotation signal in a file not marked EDF+: IndexError once
+        ("csv", 2974, 0),  # a time cell "0E+..." with an exponent past float range
+        ("c3d", 4508, 1),  # a text parameter with no dimension: ezc3d crashed (SIGSEGV)
+        ("c3d", 5998, 1),  # a number parameter turned into dimensionless text: SIGSEGV
+        ("c3d", 5448, 1),  # a parameter name in lower case, not found by ezc3d: SIGSEGV
     ],
 )
-def test_mutants_once_found_by_the_long_run(tmp_path, fmt, case):
-    from myodrive.testing.fuzz import read_case
+def test_mutants_once_found_by_the_long_run(tmp_path, fmt, case, salt):
+    from myodrive.testing.fuzz import run_cases
 
     data_path("myo_gestures")
-    outcome = read_case(make_seed(fmt, DATA_DIR), case, tmp_path)
+    seeds = {fmt: make_seed(fmt, DATA_DIR)}
+    (outcome,) = run_cases(seeds, [(fmt, case)], workers=1, timeout_s=20, salt=salt)
     assert outcome.kind in ("loaded", "myodrive_error"), outcome

@@ -15,6 +15,7 @@ description. Only Intel (little-endian, IEEE float) files are read.
 from __future__ import annotations
 
 import math
+import re
 import struct
 from pathlib import Path
 
@@ -26,6 +27,7 @@ Parameters = dict[tuple[str, str], tuple[int, tuple[int, ...], bytes]]
 _SIZES = {-1: 1, 1: 1, 2: 2, 4: 4}
 _CODES = {1: "B", 2: "h", 4: "f"}
 MAX_FRAMES = 65534
+_NAME = re.compile(r"^[A-Z0-9_]+$")
 
 
 def _parameters(blob: bytes, start: int, end: int, file: Path) -> Parameters:
@@ -39,7 +41,11 @@ def _parameters(blob: bytes, start: int, end: int, file: Path) -> Parameters:
         name_end = pos + 2 + abs(nchars)
         if name_end + 2 > end:
             raise FileFormatError(file, f"C3D parameter entry at byte {pos} runs past its section")
-        name = blob[pos + 2 : name_end].decode("latin-1").strip().upper()
+        name = blob[pos + 2 : name_end].decode("latin-1")
+        if not _NAME.match(name):
+            # the standard's names are upper-case ASCII; ezc3d matches them exactly and
+            # crashes on a parameter it then cannot find
+            raise FileFormatError(file, f"C3D name {name!r} at byte {pos} is not A-Z, 0-9, _")
         (offset,) = struct.unpack_from("<h", blob, name_end)
         following = name_end + offset if offset else end
         if offset and not name_end + 2 < following <= end:
@@ -55,7 +61,12 @@ def _parameters(blob: bytes, start: int, end: int, file: Path) -> Parameters:
             if cursor + 2 > following:
                 raise FileFormatError(file, f"C3D parameter {name!r} is cut off")
             kind, ndims = struct.unpack_from("<bB", blob, cursor)
-            if kind not in _SIZES or ndims > 7 or cursor + 2 + ndims > following:
+            if (
+                kind not in _SIZES
+                or ndims > 7
+                or (kind == -1 and ndims == 0)  # text needs a length: ezc3d crashes on none
+                or cursor + 2 + ndims > following
+            ):
                 raise FileFormatError(file, f"C3D parameter {name!r}: type {kind}, {ndims} dims")
             dims = tuple(blob[cursor + 2 : cursor + 2 + ndims])
             size = _SIZES[kind] * math.prod(dims)
