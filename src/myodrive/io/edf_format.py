@@ -133,6 +133,19 @@ def _tagged_length(tag: re.Match[str] | None, available: int, per_record: int, f
     return stated
 
 
+def _tagged_t0(tag: re.Match[str] | None, file: Path) -> float:
+    """The start time [s] myodrive wrote in the "recording" field (0 without a tag)."""
+    if tag is None:
+        return 0.0
+    try:
+        t0 = float(tag.group("t0"))
+    except ValueError:
+        t0 = math.nan
+    if not math.isfinite(t0):
+        raise FileFormatError(file, f"the recording field's t0 {tag.group('t0')!r} is no time")
+    return t0
+
+
 def read_edf(path: str | Path) -> list[Recording]:
     """Read an EDF(+) or BDF(+) file: one Recording per sampling rate.
 
@@ -197,7 +210,7 @@ def _read_open(file: Path, reader: pyedflib.EdfReader, header: EdfHeader) -> lis
                 fs=rate,
                 labels=tuple(reader.getLabel(i).strip() for i in channels),
                 units=tuple(reader.getPhysicalDimension(i).strip() for i in channels),
-                t0=float(tag.group("t0")) if tag else 0.0,
+                t0=_tagged_t0(tag, file),
                 name=name if len(groups) == 1 else f"{name}@{rate:g}Hz#{number}",
                 metadata={"annotations": [str(t) for t in texts]},
             )
