@@ -86,3 +86,14 @@ def test_a_fresh_process_caches_its_kernels_in_the_digest_folder(tmp_path):
     folder = tmp_path / "myodrive" / "numba" / compiled.sources_digest(PACKAGE)
     assert seen == {"env": str(folder), "numba": str(folder)}
     assert any(folder.rglob("adc.quantise-*.nbi"))  # the kernel was cached there
+
+
+def test_constants_imported_on_a_continuation_line_are_followed(package_copy):
+    """lane.py imports the transform's column constants in a second import statement."""
+    before = compiled.sources_digest(package_copy)
+    _touch(package_copy / "insect" / "transform.py", "\nEXTRA_COLUMN = 9\n")
+    assert compiled.sources_digest(package_copy) != before
+    sources = {
+        p.relative_to(package_copy).as_posix() for p in compiled.kernel_sources(package_copy)
+    }
+    assert {"insect/transform.py", "preprocess/base.py"} <= sources

@@ -11,9 +11,7 @@ from hypothesis import strategies as st
 from myodrive.errors import FileFormatError, MyodriveError, ParameterError
 from myodrive.io.labels import (
     DEFAULT_ALIASES,
-    AmbiguousLabelError,
     LabelWarning,
-    MissingChannelError,
     fold,
     load_aliases,
     matcher,
@@ -78,14 +76,35 @@ def test_ties_are_not_matched():
     assert matcher().match("Gastrocnemius").canonical is None
 
 
-def test_unmatched_label_is_kept_with_a_warning_and_duplicates_refused():
+def test_unmatched_label_is_kept_with_a_warning_and_a_conflict_keeps_the_better_match():
     with pytest.warns(LabelWarning, match="'Sensor 7' matches none"):
         found = matcher().match_all(["RF", "Sensor 7"])
     assert [m.label for m in found] == ["RF", "Sensor 7"]
     with pytest.warns(LabelWarning, match="read as 'BF'"):
         matcher().match_all(["Biceps Femorsi"])
-    with pytest.raises(AmbiguousLabelError, match="both match 'RF'"):
-        matcher().match_all(["RF", "Recto Femoral"])
+    with pytest.warns(LabelWarning, match="both match 'RF'; 'Rect Femoris' is kept as written"):
+        found = matcher().match_all(["Rect Femoris", "Recto Femoral"])
+    assert [m.label for m in found] == ["Rect Femoris", "RF"]  # alias beats abbreviation
+
+
+def test_labels_that_must_not_be_read_as_a_neighbour():
+    """Other muscles, other quantities and other joints are never taken for ours."""
+    wrong = {
+        "Semimembranosus": "SM", "Biceps femoris caput breve": "BFS", "BFSH": "BFS",
+        "Vastus intermedius": "VI", "Fx [N]": None, "Ankle": "ANKLE", "DF": None,
+        "Semi": None, "Glut Max": "GMAX", "EMG 1": None, "Angle": None,
+    }  # fmt: skip
+    for label, expected in wrong.items():
+        assert matcher().match(label).canonical == expected, label
+    trials = ["force", "VL", "BF", "TA", "GL"]
+    for label in ("EMG_RF", "EMG_VM", "EMG_GM", "EMG_MG", "EMG_VI", "EMG_TP"):
+        assert matcher().match(label, trials).canonical is None, label
+    assert matcher().match("Leg", ["levator"]).canonical is None
+    assert matcher().match("Ankle", ["CTr"]).canonical is None
+    assert matcher().match("Sensor 3 (VL)").canonical == "VL"
+    assert matcher().match("EMG3 VM").canonical == "VM"
+    assert matcher().match("dep").canonical is None  # the insect names only when asked for
+    assert matcher().match("dep", ["levator", "depressor"]).canonical == "depressor"
 
 
 def test_user_aliases_from_a_mapping_and_a_toml_file(tmp_path):
@@ -94,7 +113,7 @@ def test_user_aliases_from_a_mapping_and_a_toml_file(tmp_path):
     toml = tmp_path / "aliases.toml"
     toml.write_text('[aliases]\nlevator = ["muscle 180", "M180"]\nnew_muscle = "nm x"\n')
     custom = matcher(toml)
-    assert custom.match("Muscle 180").canonical == "levator"
+    assert custom.match("Muscle 180", ["levator", "depressor"]).canonical == "levator"
     assert custom.match("NM-X").canonical == "new_muscle"
     assert load_aliases(toml)["new_muscle"] == ["nm x"]
     toml.write_text("aliases = 3\n")
@@ -105,15 +124,18 @@ def test_user_aliases_from_a_mapping_and_a_toml_file(tmp_path):
         matcher(toml)
     with pytest.raises(ParameterError, match="given for both"):
         matcher({"VM": ["rf"]})
+    numbered = matcher({"RF": ["quadriceps 1"], "VL": ["quadriceps 2"]})
+    assert numbered.match("Quadriceps-2").canonical == "VL"
+    assert numbered.match("Quadriceps 7").canonical is None
+    assert matcher().match("RF 2").canonical == "RF"  # a bare number is noise otherwise
+    with pytest.raises(ParameterError, match="only noise"):
+        matcher({"RF": ["EMG"]})
 
 
-def test_missing_channel_names_the_muscle_the_file_and_the_closest():
+def test_closest_names_for_error_messages():
     labels = ["Recto Femoral", "Biceps", "Vasto Medial"]
-    assert matcher().find(labels, "RF") == 0
-    with pytest.raises(MissingChannelError) as info:
-        matcher().find(labels, "ST")
-    message = str(info.value)
-    assert "'ST'" in message and "Recto Femoral" in message
+    assert matcher().closest("Recto Femorl", labels)[0] == "Recto Femoral"
+    assert matcher().closest("zzz", labels) == []
 
 
 @given(st.text(max_size=40))

@@ -13,7 +13,7 @@ import pandas as pd
 import pytest
 
 from myodrive import io
-from myodrive.errors import FileFormatError, MyodriveError, TruncatedFileError
+from myodrive.errors import FileFormatError, TruncatedFileError
 from myodrive.io.labels import LabelWarning, MissingChannelError
 from tests.conftest import data_path
 
@@ -186,8 +186,13 @@ def test_uci_refusals_say_what_to_change(tmp_path, real):
     with pytest.raises(MissingChannelError, match=r"no goniometer channel.*'FX'"):
         _load(tmp_path, _text(no_angle, rows))
     twice = [[n, "RF" if k == 1 else name, r] for k, (n, name, r) in enumerate(header)]
-    with pytest.raises(MyodriveError, match=r"both match 'RF'|repeat"):
-        _load(tmp_path, _text(twice, rows))
+    if header[0][1] == "RF":  # two channels written "RF": nothing tells them apart
+        with pytest.raises(FileFormatError, match="channel labels repeat"):
+            _load(tmp_path, _text(twice, rows))
+    else:  # "Recto Femoral" and "RF": the exact name wins, the other is kept as written
+        recordings, messages = _load(tmp_path, _text(twice, rows))
+        assert recordings[0].labels[:2] == ("Recto Femoral", "RF")
+        assert any("both match 'RF'" in m for m in messages)
     short = [list(r) for r in rows]
     del short[100][2]  # a field missing in the middle: never padded into the next column
     with pytest.raises(FileFormatError, match="line 108 has 4 fields, expected 5"):

@@ -21,14 +21,16 @@ from __future__ import annotations
 import hashlib
 import os
 import re
+import sys
 from collections.abc import Mapping, MutableMapping
 from pathlib import Path
 
 PACKAGE_DIR = Path(__file__).resolve().parent
-_IMPORT = re.compile(
-    rb"^\s*(?:from\s+(myodrive[\w.]*)\s+import\s+([\w\s,()]+)|import\s+(myodrive[\w.]*))", re.M
-)
 _USES_NUMBA = re.compile(rb"^\s*(?:import numba|from numba)", re.M)
+_IMPORT = re.compile(rb"^[ \t]*import[ \t]+(myodrive(?:\.\w+)*)", re.M)
+_FROM_IMPORT = re.compile(
+    rb"^[ \t]*from[ \t]+(myodrive(?:\.\w+)*)[ \t]+import[ \t]+(\([^)]*\)|[^\n]*)", re.M
+)
 
 
 def _module_file(package_dir: Path, dotted: str) -> Path | None:
@@ -38,6 +40,20 @@ def _module_file(package_dir: Path, dotted: str) -> Path | None:
         if candidate.is_file():
             return candidate
     return None
+
+
+def _imports(text: bytes) -> list[str]:
+    """Dotted names of the myodrive modules a source imports (``from myodrive.x import y``
+    gives ``myodrive.x`` and ``myodrive.x.y``, which may be a module). The imported names
+    run to the end of the line, or to the closing parenthesis."""
+    names = [m.group(1).decode() for m in _IMPORT.finditer(text)]
+    for match in _FROM_IMPORT.finditer(text):
+        module = match.group(1).decode()
+        names.append(module)
+        # every word may name a submodule; the others ("as", names) match no file
+        words = re.findall(r"\w+", match.group(2).decode())
+        names += [f"{module}.{word}" for word in words]
+    return names
 
 
 def kernel_sources(package_dir: Path) -> dict[Path, bytes]:
@@ -51,16 +67,10 @@ def kernel_sources(package_dir: Path) -> dict[Path, bytes]:
         if path in seen:
             continue
         seen.add(path)
-        for match in _IMPORT.finditer(texts.get(path, b"")):
-            dotted = (match.group(1) or match.group(3)).decode()
-            targets = [dotted]
-            if match.group(2):  # "from myodrive.pkg import module" imports a module too
-                names = re.findall(r"\w+", match.group(2).decode())
-                targets += [f"{dotted}.{name}" for name in names]
-            for target in targets:
-                file = _module_file(package_dir, target)
-                if file is not None and file not in seen:
-                    pending.append(file)
+        for dotted in _imports(texts.get(path, b"")):
+            file = _module_file(package_dir, dotted)
+            if file is not None and file not in seen:
+                pending.append(file)
     return {path: texts[path] for path in sorted(seen)}
 
 
@@ -80,15 +90,27 @@ def cache_dir(package_dir: Path, environ: Mapping[str, str]) -> Path | None:
     if environ.get("NUMBA_CACHE_DIR"):
         return None
     base = environ.get("XDG_CACHE_HOME", "")
-    root = Path(base) if Path(base).is_absolute() else Path.home() / ".cache"
+    if Path(base).is_absolute():
+        root = Path(base)
+    else:
+        try:
+            root = Path.home() / ".cache"
+        except RuntimeError:  # no home folder known: numba's own choice
+            return None
     return root / "myodrive" / "numba" / sources_digest(package_dir)
 
 
 def configure(
-    environ: MutableMapping[str, str] = os.environ, package_dir: Path = PACKAGE_DIR
+    environ: MutableMapping[str, str] | None = None, package_dir: Path = PACKAGE_DIR
 ) -> None:
-    """Set ``NUMBA_CACHE_DIR`` in ``environ`` to :func:`cache_dir`'s folder, when it can be
-    created (otherwise numba keeps its own choice)."""
+    """Set ``NUMBA_CACHE_DIR`` in ``environ`` (the process's environment by default) to
+    :func:`cache_dir`'s folder, when it can be created; otherwise numba keeps its choice.
+    In the process's environment nothing is set once numba has been imported (it has read
+    its settings then)."""
+    if environ is None:
+        if "numba" in sys.modules:
+            return
+        environ = os.environ
     folder = cache_dir(package_dir, environ)
     if folder is None:
         return

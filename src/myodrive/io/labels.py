@@ -1,26 +1,33 @@
 """One rule for matching channel labels and sheet names written by other labs and tools.
 
 Every loader, and every command that picks a channel by muscle, uses :class:`LabelMatcher`.
-A written label is compared with the canonical names in four stages, the first that
-succeeds wins:
+A written label is compared with the canonical names in stages, the first that succeeds
+wins:
 
 1. **normalised**: case, accents, punctuation and whitespace folded (``"Flexo-Extensión"``
    -> ``"flexo extension"``), unit marks removed (``"RF [mV]"``, ``"RF_mV"``), and noise
    words dropped: signal kinds (``EMG``, ``sEMG``), side markers (``left``, ``R``, ``der``,
-   ``izq``, ...), ``channel``/``ch``/``canal`` with its number, and ``m.``/``musculus``;
+   ``izq``, ...), ``channel``/``ch``/``sensor`` with its number, ``m.``/``musculus``;
 2. **alias**: the normalised label equals one of the canonical name's aliases (English,
-   Spanish, Portuguese and Latin names, SENIAM names, common abbreviations; user aliases
-   from a TOML file or a mapping extend the table);
+   Latin and SENIAM names, Spanish and Portuguese, common abbreviations; user aliases
+   from a TOML file or a mapping extend the table). Aliases with a number are compared
+   with the number (``"quadriceps 1"`` is not ``"quadriceps 2"``); otherwise a bare number
+   is noise (``"RF 2"`` is RF);
 3. **abbreviation**: the label's words are, in order, prefixes (3 letters or more) of one
-   alias's words (``"Rect. Fem."``, ``"Semitend"``);
-4. **near miss**: a small edit distance (Damerau-Levenshtein: 1 for 4-7 letters, 2 from 8)
-   to exactly one canonical name's aliases; matched with a :class:`LabelWarning` that
-   names both. Labels of 3 letters or fewer (``VM``/``VL``) are matched this way only
-   against an explicit short list of candidates (a workbook's trials), at one edit.
+   name's aliases (``"Rect. Fem."``, ``"Semitend"``); prefixes of two names match neither;
+4. **near miss**: a small edit distance (Damerau-Levenshtein: 1 for 5-7 letters, 2 from 8)
+   whose nearest aliases all belong to one name; matched with a :class:`LabelWarning`
+   naming both spellings. Labels of 2-4 letters (``VM``/``VL``) are near-matched only
+   against an explicit list of several candidates (a workbook's trials), at one edit; a
+   label that is another known muscle's name (``VI``, ``GM``, ``SM``) never is;
+5. a label whose bracketed text is no unit is tried by that text (``"Sensor 3 (VL)"``).
 
-A label that matches nothing is kept as written, with a :class:`LabelWarning`; two labels
-that match the same canonical name are an error (:class:`AmbiguousLabelError`). Matches
-are reported so a loader can record them (``metadata["label_matches"]``).
+A unit written in the label must fit the name's quantity (``"Fx [N]"`` is a force, never
+the knee angle ``FX``). The insect paper's names (levator, depressor, CTr) are matched only
+when a caller asks for them. A label that matches nothing is kept as written, with a
+:class:`LabelWarning`; of two labels that match one name the better match keeps it and the
+other is kept as written, with a warning. Matches are reported so a loader can record them
+(``metadata["label_matches"]``).
 
 User aliases (TOML)::
 
@@ -42,9 +49,9 @@ from pathlib import Path
 from typing import Literal
 
 from myodrive.errors import ChannelError, FileFormatError, ParameterError
-from myodrive.io.label_aliases import DEFAULT_ALIASES, NOISE_WORDS
+from myodrive.io.label_aliases import DEFAULT_ALIASES, NOISE_WORDS, QUANTITY, SCOPED
 from myodrive.recording import Recording
-from myodrive.units import parse_unit
+from myodrive.units import parse_unit, quantity
 
 
 class LabelWarning(UserWarning):
@@ -52,14 +59,15 @@ class LabelWarning(UserWarning):
 
 
 class AmbiguousLabelError(ChannelError):
-    """Two written labels match the same canonical name, or one label two names."""
+    """Several channels match the one a command needs, and none is named explicitly."""
 
 
 class MissingChannelError(ChannelError):
     """A command needs a channel (muscle, angle, force) that the recording does not hold."""
 
 
-_CHANNEL_NUMBER = re.compile(r"^(ch|chan|channel|canal|kanal)\d*$")
+_CHANNEL_NUMBER = re.compile(r"^(ch|chan|channel|canal|kanal|sensor|emg|semg)\d*$")
+_BRACKETED = re.compile(r"[\[(]\s*([^\])]+?)\s*[\])]\s*$")
 _UNIT_BRACKET = re.compile(r"\s*[\[(]\s*([^\])]*)\s*[\])]\s*$")
 
 How = Literal["exact", "normalised", "alias", "abbreviation", "near", "none"]
@@ -78,7 +86,8 @@ class LabelMatch:
     how
         The stage of the rule that matched (``"none"`` when kept as written).
     via
-        The alias that matched (for ``"abbreviation"`` and ``"near"``).
+        The normalised alias that matched (``"conflict"`` for a label that lost its name
+        to a better match).
     """
 
     written: str
@@ -119,14 +128,24 @@ def split_unit(label: str) -> tuple[str, str | None]:
     return text, None
 
 
-def normalise(label: str) -> str:
-    """The comparison form of a label: folded, unit mark and noise words removed."""
+def normalise(label: str, keep_digits: bool = False) -> str:
+    """The comparison form of a label: folded, unit mark and noise words removed, and
+    (unless ``keep_digits``) bare numbers such as a channel number (``"Channel 3 - RF"``,
+    ``"RF 2"``) dropped, unless a number is all there is."""
     name, _ = split_unit(label)
     words = [w for w in fold(name).split() if w not in NOISE_WORDS and not _CHANNEL_NUMBER.match(w)]
-    # A bare channel number left after "Channel 3" (or "3 - RF") is noise too, unless it is
-    # all there is (Myo electrodes "EMG1".."EMG8" fold to "emg1").
+    if keep_digits:
+        return " ".join(words)
     kept = [w for w in words if not w.isdigit()]
     return " ".join(kept or words)
+
+
+def _bracketed(label: str) -> str | None:
+    """The text in a label's last brackets when it is no unit (``"Sensor 3 (VL)"``)."""
+    found = _BRACKETED.search(label)
+    if found is None or parse_unit(found.group(1)) is not None:
+        return None
+    return found.group(1)
 
 
 def _distance(a: str, b: str) -> int:
@@ -145,8 +164,10 @@ def _distance(a: str, b: str) -> int:
 
 
 def _allowed_edits(text: str, short_ok: bool = False) -> int:
+    """Edits a near miss may differ by: 1 for 5-7 letters, 2 from 8; labels of 2-4
+    letters only when ``short_ok`` (a short list of candidates), at one edit."""
     letters = len(text.replace(" ", ""))
-    if letters <= 3:
+    if letters <= 4:
         return 1 if short_ok and letters >= 2 else 0
     return 1 if letters < 8 else 2
 
@@ -163,6 +184,9 @@ def _is_abbreviation(words: Sequence[str], alias_words: Sequence[str]) -> bool:
     )
 
 
+_RANK = {"exact": 0, "normalised": 1, "alias": 2, "abbreviation": 3, "near": 4, "none": 5}
+
+
 class LabelMatcher:
     """Matches written labels to canonical names by the module's rule.
 
@@ -175,24 +199,34 @@ class LabelMatcher:
     Raises
     ------
     ParameterError
-        An empty canonical name, or one alias given to two canonical names.
+        An empty canonical name, an alias that is only noise (``"EMG"``), or one alias
+        given to two canonical names.
     """
 
     def __init__(self, aliases: Mapping[str, Iterable[str]] | None = None) -> None:
         source = DEFAULT_ALIASES if aliases is None else aliases
         self.aliases: dict[str, tuple[str, ...]] = {}
-        self._forms: dict[str, set[str]] = {}
-        self._owner: dict[str, str] = {}
+        self._exact: dict[str, str] = {}  # alias as written (digits kept) -> canonical
+        self._loose: dict[str, str] = {}  # alias without digits (only digit-free ones)
+        self._forms: dict[str, set[str]] = {}  # canonical -> digit-free forms
         for canonical, names in source.items():
             if not str(canonical).strip():
                 raise ParameterError("an alias table has an empty canonical name")
             self.aliases[canonical] = tuple(names)
-            self._forms[canonical] = {normalise(n) for n in (canonical, *names)} - {""}
-            for form in self._forms[canonical]:
-                if self._owner.setdefault(form, canonical) != canonical:
-                    raise ParameterError(
-                        f"alias {form!r} given for both {self._owner[form]!r} and {canonical!r}"
-                    )
+            self._forms[canonical] = set()
+            for name in (canonical, *names):
+                form = normalise(name, keep_digits=True)
+                if not form:
+                    raise ParameterError(f"alias {name!r} of {canonical!r} is only noise words")
+                self._own(self._exact, form, canonical)
+                if not any(ch.isdigit() for ch in form):
+                    self._own(self._loose, form, canonical)
+                    self._forms[canonical].add(form)
+
+    @staticmethod
+    def _own(table: dict[str, str], form: str, canonical: str) -> None:
+        if table.setdefault(form, canonical) != canonical:
+            raise ParameterError(f"alias {form!r} given for both {table[form]!r} and {canonical!r}")
 
     def extended(self, extra: Mapping[str, Iterable[str]] | str | Path | None) -> LabelMatcher:
         """A matcher with ``extra`` aliases added: a mapping, or a TOML file with an
@@ -213,45 +247,65 @@ class LabelMatcher:
         return tuple(self.aliases)
 
     def match(self, written: str, among: Iterable[str] | None = None) -> LabelMatch:
-        """Match one label; ``among`` restricts the canonical names considered."""
-        allowed = set(self.aliases) if among is None else set(among)
-        unknown = allowed - set(self.aliases)
-        if unknown:
-            raise ParameterError(f"no alias table for {sorted(unknown)}")
+        """Match one label; ``among`` restricts the canonical names considered (by
+        default every name but the insect paper's, :data:`SCOPED`)."""
+        if among is None:
+            allowed = set(self.aliases) - SCOPED
+        else:
+            allowed = set(among)
+            unknown = allowed - set(self.aliases)
+            if unknown:
+                raise ParameterError(f"no alias table for {sorted(unknown)}")
+        unit = split_unit(written)[1]
+        measured = quantity(unit) if unit else None
+        if measured is not None:  # "Fx [N]" is a force, never the knee angle FX
+            allowed = {c for c in allowed if QUANTITY.get(c, "voltage") == measured}
+        found = self._match(written, allowed, short_ok=among is not None and len(allowed) > 1)
+        inner = _bracketed(written)
+        if found.canonical is None and inner is not None:
+            again = self._match(inner, allowed, short_ok=False)
+            if again.canonical is not None:
+                return LabelMatch(written, again.canonical, again.how, again.via)
+        return found
+
+    def _match(self, written: str, allowed: set[str], short_ok: bool) -> LabelMatch:
         if written.strip() in allowed:
             return LabelMatch(written, written.strip(), "exact")
-        forms, owners = self._forms, self._owner
+        for key, table in ((normalise(written, keep_digits=True), self._exact),
+                           (normalise(written), self._loose)):  # fmt: skip
+            owner = table.get(key)
+            if owner in allowed:
+                assert owner is not None
+                how: How = "normalised" if key == normalise(owner) else "alias"
+                return LabelMatch(written, owner, how, key)
         key = normalise(written)
-        if not key:
-            return LabelMatch(written, None, "none")
-        owner = owners.get(key)
-        if owner in allowed:
-            assert owner is not None
-            how: How = "normalised" if key == normalise(owner) else "alias"
-            return LabelMatch(written, owner, how, key)
+        if not key or key in self._exact or key in self._loose:
+            return LabelMatch(written, None, "none")  # nothing, or another muscle's name
         words = key.split()
         hits = {
-            (c, form) for c in allowed for form in forms[c] if _is_abbreviation(words, form.split())
+            (c, form)
+            for c in allowed
+            for form in self._forms[c]
+            if _is_abbreviation(words, form.split())
         }
-        if len({c for c, _ in hits}) == 1:
-            canonical, form = sorted(hits)[0]
-            return LabelMatch(written, canonical, "abbreviation", form)
-        short_ok = among is not None  # a short label may be near one of a few candidates
+        if hits:
+            if len({c for c, _ in hits}) == 1:
+                canonical, form = sorted(hits)[0]
+                return LabelMatch(written, canonical, "abbreviation", form)
+            return LabelMatch(written, None, "none")
         budget = _allowed_edits(key, short_ok)
-        if budget and not hits:
-            scored = [
-                (_distance(key, form), c, form)
-                for c in allowed
-                for form in forms[c]
-                if _allowed_edits(form, short_ok)
-            ]
-            near = [s for s in scored if s[0] <= budget]
-            if near:
-                best = min(s[0] for s in near)
-                closest = {(c, form) for d, c, form in near if d == best}
-                if len({c for c, _ in closest}) == 1:
-                    canonical, form = sorted(closest)[0]
-                    return LabelMatch(written, canonical, "near", form)
+        near = [
+            (distance, c, form)
+            for c in allowed
+            for form in self._forms[c]
+            if _allowed_edits(form, short_ok) and (distance := _distance(key, form)) <= budget
+        ]
+        if near:
+            best = min(d for d, _, _ in near)
+            closest = {(c, form) for d, c, form in near if d == best}
+            if len({c for c, _ in closest}) == 1:
+                canonical, form = sorted(closest)[0]
+                return LabelMatch(written, canonical, "near", form)
         return LabelMatch(written, None, "none")
 
     def match_all(
@@ -264,40 +318,43 @@ class LabelMatcher:
     ) -> list[LabelMatch]:
         """Match every label of one file; warn for near misses and unmatched labels.
 
-        Raises
-        ------
-        AmbiguousLabelError
-            Two labels match the same canonical name.
+        Two labels that match one canonical name never stop a file: the better match
+        (exact, then normalised, alias, abbreviation, near; the first on a tie) keeps the
+        name, the other is kept as written, with a :class:`LabelWarning` naming both.
         """
         allowed = None if among is None else list(among)
         matches = [self.match(label, allowed) for label in written]
-        seen: dict[str, str] = {}
-        for m in matches:
+        prefix = f"{source}: " if source else ""
+        best: dict[str, int] = {}
+        for index, m in enumerate(matches):
             if m.canonical is None:
                 continue
-            if m.canonical in seen:
-                raise AmbiguousLabelError(
-                    f"{source}: {seen[m.canonical]!r} and {m.written!r} both match "
-                    f"{m.canonical!r}; rename one, or give aliases that tell them apart"
+            other = best.get(m.canonical)
+            if other is None or _RANK[m.how] < _RANK[matches[other].how]:
+                best[m.canonical] = index
+        for index, m in enumerate(matches):
+            if m.canonical is not None and best[m.canonical] != index:
+                kept = matches[best[m.canonical]]
+                warnings.warn(
+                    f"{prefix}labels {kept.written!r} and {m.written!r} both match "
+                    f"{m.canonical!r}; {m.written!r} is kept as written",
+                    LabelWarning,
+                    stacklevel=2,
                 )
-            seen[m.canonical] = m.written
-        prefix = f"{source}: " if source else ""
-        for m in matches:
-            if not warn:
-                break
-            if m.how == "near":
+                matches[index] = LabelMatch(m.written, None, "none", "conflict")
+            elif warn and m.how == "near":
                 warnings.warn(
                     f"{prefix}label {m.written!r} read as {m.canonical!r} (near {m.via!r})",
                     LabelWarning,
-                    stacklevel=3,
+                    stacklevel=2,
                 )
-            elif m.how == "none":
-                names = allowed if allowed is not None else self.canonical_names
+            elif warn and m.how == "none":
+                what = "none of the known names" if allowed is None else f"none of {allowed}"
                 warnings.warn(
-                    f"{prefix}label {m.written!r} matches none of {list(names)}; kept as "
-                    "written (add an alias to map it)",
+                    f"{prefix}label {m.written!r} matches {what}; kept as written (add an "
+                    "alias to map it)",
                     LabelWarning,
-                    stacklevel=3,
+                    stacklevel=2,
                 )
         return matches
 
@@ -307,31 +364,6 @@ class LabelMatcher:
         folded = {normalise(c) or fold(c): c for c in pool}
         near = difflib.get_close_matches(normalise(written) or fold(written), folded, n, 0.4)
         return [folded[k] for k in near]
-
-    def find(self, labels: Sequence[str], canonical: str, *, source: str = "") -> int:
-        """Position of the channel that matches ``canonical`` among ``labels``.
-
-        Raises
-        ------
-        MissingChannelError
-            No label matches; the message lists the labels and the closest ones.
-        AmbiguousLabelError
-            More than one label matches.
-        """
-        hits = [i for i, lab in enumerate(labels) if self.match(lab, [canonical]).canonical]
-        if len(hits) == 1:
-            return hits[0]
-        prefix = f"{source}: " if source else ""
-        if not hits:
-            close = self.closest(canonical, labels)
-            hint = f"; closest: {close}" if close else ""
-            raise MissingChannelError(
-                f"{prefix}no channel for {canonical!r}; the file has {list(labels)}{hint}. "
-                "Name the channel explicitly or add an alias"
-            )
-        raise AmbiguousLabelError(
-            f"{prefix}{[labels[i] for i in hits]} all match {canonical!r}; name one explicitly"
-        )
 
 
 def load_aliases(path: str | Path) -> dict[str, list[str]]:
@@ -375,17 +407,13 @@ def canonical_labels(
     aliases: Mapping[str, Iterable[str]] | str | Path | None = None,
 ) -> Recording:
     """``recording`` with each label replaced by its canonical name where the rule finds
-    one (``"Vastus Lateralis [uV]"`` -> ``"VL"``); unmatched labels are kept, with a
-    warning. The labels as written go to ``metadata["written_labels"]``.
-
-    Raises
-    ------
-    AmbiguousLabelError
-        Two labels match the same canonical name.
+    one among ``among`` (``"Vastus Lateralis [uV]"`` -> ``"VL"``); unmatched labels, and
+    the loser of two labels matching one name, are kept as written, with a warning. The
+    labels as written go to ``metadata["written_labels"]``.
     """
     found = matcher(aliases).match_all(list(recording.labels), among, source=recording.name)
     labels = tuple(m.label for m in found)
-    if labels == recording.labels:
-        return recording
+    if labels == recording.labels or len(set(labels)) != len(labels):
+        return recording  # unchanged, or a label kept as written equals another's new name
     metadata = {**recording.metadata, "written_labels": list(recording.labels)}
     return recording.replace(labels=labels, metadata=metadata)
