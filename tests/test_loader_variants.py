@@ -288,3 +288,23 @@ def test_workbook_emptied_column_is_reported(tmp_path, workbook_sheets):
     trials, messages = _trials(_write(tmp_path / "ID 5.xlsx", sheets))
     assert "BF" not in trials and "extra column" in trials["VL"].metadata["skipped_trials"]["BF"]
     assert any("trial BF skipped" in m for m in messages)
+
+
+def test_uci_more_angle_rows_than_declared_are_refused(tmp_path, real):
+    header, rows = real
+    extra = [*rows, *(["", "", "", "", "12.5"] for _ in range(60))]
+    with pytest.raises(FileFormatError, match="logged angle rows, the header declares"):
+        _load(tmp_path, _text(header, extra))
+
+
+def test_demographics_refuses_what_it_cannot_read(tmp_path):
+    from myodrive.io.dynamometry import read_demographics
+
+    bad = tmp_path / "Demographics.xlsx"
+    bad.write_bytes(b"not a workbook at all")
+    with pytest.raises(FileFormatError, match="not an xlsx workbook"):
+        read_demographics(bad)
+    pd.DataFrame({"Age": [70, "old"], "Weight": [60, 61], "Height": [160, 170],
+                  "BBS Score": [50, 51]}).to_excel(bad, index=False)  # fmt: skip
+    with pytest.raises(FileFormatError, match="not a number"):
+        read_demographics(bad)

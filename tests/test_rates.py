@@ -78,3 +78,17 @@ def test_resample_refuses_an_unreachable_rate():
     rec = Recording(np.zeros((1, 100)), 1000.0, ("x",))
     with pytest.raises(ParameterError, match="max_denominator"):
         Resample(fs_hz=559.0, max_denominator=10, tolerance=1e-6).offline(rec)
+
+
+def test_streaming_a_large_downsampling_factor_stays_bounded():
+    """10 kHz -> 10 Hz: a 20,001-tap FIR; only the emitted outputs are computed."""
+    import time
+
+    from myodrive.preprocess import Resample
+
+    stream = Resample(fs_hz=10.0).streamer(10_000.0, 8)
+    data = np.random.default_rng(3).normal(size=(8, 30_000))
+    started = time.monotonic()
+    out = np.concatenate([stream.process(data[:, k : k + 5000]) for k in range(0, 30_000, 5000)], 1)
+    assert out.shape == (8, 30) and np.isfinite(out).all()
+    assert time.monotonic() - started < 30.0  # a whole-convolution streamer took minutes

@@ -58,7 +58,10 @@ def calibrate(
     names = tuple(settings["muscles"])
     lever = float(settings["lever_m"])
     signs = {k: float(v) for k, v in settings["trials"].items()}
-    trials = [canonical_labels(t) for t in io.read(recording) if not trial or t.name in trial]
+    wanted = [*names, "force"]
+    trials = [
+        canonical_labels(t, wanted) for t in io.read(recording) if not trial or t.name in trial
+    ]
     if not any(t.name in signs for t in trials):
         raise ParameterError(f"{recording}: none of the trials {list(signs)} found")
     data = validation.prepare_trials(trials, names, lever, signs)
@@ -146,7 +149,7 @@ def predict(
 
     model = Myoprocessor.load(calibration)
     outputs = []
-    recordings = [canonical_labels(rec) for rec in io.read(recording)]
+    recordings = [canonical_labels(rec, model.muscles) for rec in io.read(recording)]
     for rec in recordings:
         if not set(model.muscles) <= set(rec.labels):
             continue
@@ -171,7 +174,7 @@ def predict(
         held = {rec.name: list(rec.labels) for rec in recordings}
         raise MissingChannelError(
             f"{recording}: no recording holds all of the calibrated muscles {model.muscles}; "
-            f"the file has {held}. Rename the channels or add aliases"
+            f"the file has {held}. Rename the channels"
         )
     io.write(outputs, out)
     console.print(f"wrote {len(outputs)} torque recording(s) to {out}")

@@ -80,6 +80,10 @@ def _module(name: str) -> Any:
     return importlib.import_module(f"myodrive.io.{name}")
 
 
+def __dir__() -> list[str]:
+    return sorted({*globals(), *_PUBLIC})
+
+
 def __getattr__(name: str) -> Any:
     if name in _PUBLIC:
         return getattr(_module(_PUBLIC[name]), name)
@@ -119,14 +123,6 @@ def _format_for(path: Path, format: str | None, reading: bool) -> str:
         return "myo"
     if reading and name == "uci" and not _looks_like("uci_lower_limb", "looks_like_uci", path):
         raise UnknownFormatError(path, "a .txt file that is not a DataLOG export ('File Name:')")
-    if (
-        reading
-        and name == "dynamometry"
-        and not _looks_like("dynamometry", "looks_like_dynamometry", path)
-    ):
-        raise UnknownFormatError(
-            path, "an .xlsx file without the DNM sheet of a dynamometry workbook"
-        )
     return name
 
 

@@ -76,15 +76,6 @@ def _sheet_roles(names: list[str], labels: LabelMatcher, path: Path) -> dict[str
     return roles
 
 
-def looks_like_dynamometry(path: Path) -> bool:
-    """True when the workbook has a sheet that matches the force (``DNM``) sheet."""
-    try:
-        names = [str(n) for n in pd.ExcelFile(path).sheet_names]
-    except Exception:  # any failure of the spreadsheet library: not such a workbook
-        return False
-    return any(matcher().match(n, [FORCE]).canonical for n in names)
-
-
 def _check_zip(path: Path) -> None:
     """Refuse what is not a zip archive, or one that would unzip to an absurd size,
     before the spreadsheet library sees it."""
@@ -253,12 +244,25 @@ def read_demographics(path: str | Path) -> list[dict[str, float | str]]:
     """``Demographics.xlsx``: age [years], weight [kg], height [cm], Berg balance score.
 
     Row k (1-based) belongs to workbook ``ID k.xlsx``.
+
+    Raises
+    ------
+    FileFormatError
+        Not a readable workbook, other columns, or cells that are not numbers.
     """
     file = existing_file(path)
-    table = pd.read_excel(file, header=0)
+    _check_zip(file)
+    try:
+        table = pd.read_excel(file, header=0)
+    except Exception as exc:  # openpyxl and zipfile raise dozens of kinds on a bad file
+        raise FileFormatError(file, f"not a readable xlsx workbook ({type(exc).__name__})") from exc
     expected = ["Age", "Weight", "Height", "BBS Score"]
     if list(table.columns) != expected:
         raise FileFormatError(file, f"columns {list(table.columns)}, expected {expected}")
+    try:
+        rows = table.to_numpy(dtype=np.float64)
+    except (ValueError, TypeError) as exc:
+        raise FileFormatError(file, f"a cell is not a number ({exc})") from exc
     return [
         {
             "subject": f"ID {i + 1}",
@@ -267,5 +271,5 @@ def read_demographics(path: str | Path) -> list[dict[str, float | str]]:
             "height_cm": float(r[2]),
             "berg_balance_score": float(r[3]),
         }
-        for i, r in enumerate(table.to_numpy(dtype=np.float64))
+        for i, r in enumerate(rows)
     ]

@@ -96,6 +96,7 @@ def run_over_files(files: Iterable[Path], evaluate: Callable[[Path], T]) -> Fold
             finally:
                 messages = [str(w.message) for w in caught]
                 if messages:
-                    run.warnings[file.name] = messages
+                    key = file.name if file.name not in run.warnings else str(file)
+                    run.warnings[key] = messages
         run.results.append((file, result))
     return run

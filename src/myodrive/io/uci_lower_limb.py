@@ -363,6 +363,10 @@ def _goniometer(
     expected = declared if rate == native_hz else declared * factor
     if data.size < expected:
         raise TruncatedFileError(file, f"{data.size} angle samples, the header declares {expected}")
+    if logged.size > declared * factor:
+        raise FileFormatError(
+            file, f"{logged.size} logged angle rows, the header declares {declared * factor}"
+        )
     unit = str(channel["unit"])
     if quantity(unit) == "angle" and unit != "deg":
         data, unit = convert(data, unit, "deg"), "deg"

@@ -100,7 +100,7 @@ class Resample(Step):
         return PolyphaseStreamer(fs, n_channels, ratio.numerator, ratio.denominator)
 
 
-_OUTPUTS_PER_BATCH = 4096  # outputs computed at once (memory: batch x keep per channel)
+_BATCH_VALUES = 2**22  # inputs gathered at once (channels x outputs x keep): 32 MiB
 
 
 class PolyphaseStreamer(Streamer):
@@ -130,8 +130,9 @@ class PolyphaseStreamer(Streamer):
         self.next_out = last_out + 1
         self.history = extended[:, -self.keep :]
         out = np.empty((self.n_channels, indices.size))
-        for start in range(0, indices.size, _OUTPUTS_PER_BATCH):
-            part = indices[start : start + _OUTPUTS_PER_BATCH]
+        batch = max(1, _BATCH_VALUES // (self.keep * self.n_channels))
+        for start in range(0, indices.size, batch):
+            part = indices[start : start + batch]
             out[:, start : start + part.size] = self._outputs(extended, first_input, part)
         return out
 
