@@ -39,6 +39,7 @@ def test_readers_survive_mutants(fmt):
     [
         ("edf", 5201, 0),  # an annotation signal in a file not marked EDF+: IndexError once
         ("edf", 4769, 2),  # the recording field's t0 written "0.0-1": ValueError once
+        ("xlsx", 5433, 0),  # a zip "version 14.8": NotImplementedError from zipfile once
         ("csv", 2974, 0),  # a time cell "0E+..." with an exponent past float range
         ("c3d", 4508, 1),  # a text parameter with no dimension: ezc3d crashed (SIGSEGV)
         ("c3d", 5998, 1),  # a number parameter turned into dimensionless text: SIGSEGV

@@ -84,7 +84,8 @@ def _check_zip(path: Path) -> None:
     try:
         with zipfile.ZipFile(path) as archive:
             total = sum(info.file_size for info in archive.infolist())
-    except (zipfile.BadZipFile, OSError, ValueError) as exc:
+    except (zipfile.BadZipFile, OSError, ValueError, NotImplementedError) as exc:
+        # NotImplementedError: a zip feature or version the zipfile module does not read
         raise FileFormatError(path, f"not a readable xlsx workbook ({exc})") from exc
     if total > _MAX_UNZIPPED_BYTES:
         raise FileFormatError(path, f"the workbook declares {total} unzipped bytes: refused")
