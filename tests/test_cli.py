@@ -384,3 +384,18 @@ def test_predict_reads_channels_by_label_and_names_what_is_missing(tmp_path, cap
         capsys, "predict", str(calib), str(tmp_path / "no_gl.h5"), "--out", str(tmp_path / "x.h5")
     )
     assert code == 2 and "calibrated muscles ['VL', 'BF', 'GL']" in err and "'VL'" in err
+
+
+def test_importing_the_figure_modules_leaves_matplotlib_alone():
+    modules = _modules_after(
+        "import myodrive.insect.figures, myodrive.exo.experiment, myodrive.cli.plotting\n"
+        "import myodrive.exo.realdata, myodrive.fitting.report"
+    )
+    assert "matplotlib" in modules
+    done = __import__("subprocess").run(
+        [__import__("sys").executable, "-c",
+         "import sys, myodrive.insect.figures, myodrive.exo.experiment, myodrive.cli.plotting;"
+         "print('matplotlib.pyplot' in sys.modules)"],
+        capture_output=True, text=True, check=True,
+    )  # fmt: skip
+    assert done.stdout.strip() == "False"  # no pyplot: no backend chosen for the user

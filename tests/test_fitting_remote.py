@@ -55,10 +55,22 @@ def local_traces(plant, vectors, seeds):
     return plant.evaluate(vectors, seeds=seeds, trajectories=True).trajectories["angle_deg"]
 
 
-def test_no_evaluation_lost_or_counted_twice_across_a_reconnect(plant, server):
+def test_no_evaluation_lost_or_counted_twice_across_a_reconnect(plant, server, monkeypatch):
+    from myodrive.fitting import remote_server
+
+    answer, dropped = remote_server._Handler._answer, []
+
+    def answer_then_lose_the_connection(handler, line):
+        payload = answer(handler, line)
+        if b'"evaluate"' in line and not dropped:  # computed and stored, then the line dies
+            dropped.append(True)
+            handler.sock.shutdown(socket.SHUT_RDWR)
+        return payload
+
+    monkeypatch.setattr(remote_server._Handler, "_answer", answer_then_lose_the_connection)
     client = RemotePlant(*server.address, timeout_s=30)
-    server.drop_after_next_answer = True  # computed, then the connection dies before replying
     result = client.evaluate(plant.space.initial, seeds=[5])
+    assert dropped
     assert server.evaluations == 1  # the resent request got the stored answer
     assert result.errors[0] == plant.evaluate(plant.space.initial, seeds=[5]).errors[0]
     client.evaluate(plant.space.initial, seeds=[6])

@@ -103,13 +103,11 @@ def calibrate(
 
 
 def _figure(model: Any, data: Any, predicted: np.ndarray, path: Path) -> None:
-    import matplotlib
     import numpy as np
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from myodrive.figure import subplots
 
-    fig, axes = plt.subplots(1, 2, figsize=(12, 4))
+    fig, axes = subplots(1, 2, figsize=(12, 4))
     x = np.linspace(0, 1, 101)
     for i, name in enumerate(model.muscles):
         force = model.forces(np.outer(np.ones(len(model.muscles)), x * model.s_max_[i]))[i]
@@ -125,7 +123,6 @@ def _figure(model: Any, data: Any, predicted: np.ndarray, path: Path) -> None:
     axes[1].legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
-    plt.close(fig)
 
 
 def predict(

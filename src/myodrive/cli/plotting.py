@@ -5,11 +5,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
-
+from myodrive.figure import subplots
 from myodrive.recording import Recording
 
 
@@ -19,7 +15,7 @@ def plot_recordings(recordings: Sequence[Recording], out: Path, title: str = "")
     The format follows the extension of ``out`` (PNG, PDF, SVG, ...).
     """
     rows = [(rec, i) for rec in recordings for i in range(rec.n_channels)]
-    fig, axes = plt.subplots(
+    fig, axes = subplots(
         len(rows), 1, sharex=True, figsize=(10, 1.6 + 1.3 * len(rows)), squeeze=False
     )
     for axis, (rec, i) in zip(axes[:, 0], rows, strict=True):
@@ -42,5 +38,4 @@ def plot_recordings(recordings: Sequence[Recording], out: Path, title: str = "")
         fig.suptitle(title)
     fig.tight_layout()
     fig.savefig(out, dpi=120)
-    plt.close(fig)
     return out

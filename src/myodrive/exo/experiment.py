@@ -8,16 +8,13 @@ import json
 from pathlib import Path
 from typing import Any
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 import numpy as np
 
 from myodrive.errors import ParameterError
 from myodrive.exo.calibrate import calibrate
 from myodrive.exo.model import MUSCLES, Calibration
 from myodrive.exo.runner import Fault, Run, Setup, simulate
+from myodrive.figure import subplots
 from myodrive.myo.calibration import Myoprocessor
 
 METHODS = ("dfc", "dhbm")
@@ -136,7 +133,7 @@ def run_experiment(
 def figure(baseline: Run, supported: Run, support: float, task: str, path: Path) -> Path:
     """Knee angle (0 = straight, negative = flexion, as in the paper) and the EMG-derived
     and actuator torques, unsupported above and supported below."""
-    fig, axes = plt.subplots(2, 1, figsize=(9, 7), sharex=True)
+    fig, axes = subplots(2, 1, figsize=(9, 7), sharex=True)
     for ax, run, level in ((axes[0], baseline, 0.0), (axes[1], supported, support)):
         t = run["time_s"]
         ax.plot(t, -run["knee_flexion_deg"], color="black", label="knee angle")
@@ -157,5 +154,4 @@ def figure(baseline: Run, supported: Run, support: float, task: str, path: Path)
     fig.suptitle(f"{task} under {name} (simulated wearer and orthosis; like Fig. 5)")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
-    plt.close(fig)
     return path

@@ -129,13 +129,10 @@ def _figure(
     emg_torque: FloatArray,
     path: Path,
 ) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from myodrive.figure import subplots
 
     t = np.arange(measured.size) / RATE_HZ
-    fig, (top, bottom) = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+    fig, (top, bottom) = subplots(2, 1, figsize=(9, 6), sharex=True)
     top.plot(t, measured, color="black", label="measured")
     ahead = max(predicted)
     shifted = np.full(measured.size, np.nan)
@@ -154,7 +151,6 @@ def _figure(
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=110)
-    plt.close(fig)
 
 
 def evaluate_folder(folder: str | Path, figures: Path | None = None) -> dict[str, Any]:

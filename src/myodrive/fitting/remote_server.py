@@ -148,7 +148,6 @@ class PlantServer(socketserver.ThreadingTCPServer):
         self.limits = limits or ServerLimits()
         self.limits.check()
         self.evaluations = 0
-        self.drop_after_next_answer = False  # for tests: lose the connection once
         self._answers: OrderedDict[tuple[str, int], _Answer] = OrderedDict()
         self._pending: dict[tuple[str, int], tuple[str, threading.Event]] = {}
         self._cached_bytes = 0
@@ -321,7 +320,7 @@ class _Handler(socketserver.BaseRequestHandler):
     def _serve(self, line: bytes) -> bool:
         """Answer one line; False when the connection must close."""
         try:
-            payload, evaluated = self._answer(line)
+            payload = self._answer(line)
         except FatalProtocolError as exc:
             self._reply({"error": str(exc)})
             return False
@@ -332,14 +331,11 @@ class _Handler(socketserver.BaseRequestHandler):
             log.exception("plant server: request %d of %s failed", self.seq, self.client)
             self._reply({"error": "internal error of the plant server (logged there)"})
             return True
-        if self.plant_server.drop_after_next_answer and evaluated:
-            self.plant_server.drop_after_next_answer = False
-            return False  # the answer is stored, but this connection dies before it is sent
         self._send_frame(payload)
         return True
 
-    def _answer(self, line: bytes) -> tuple[bytes, bool]:
-        """The reply to one line, and whether it is an evaluation's."""
+    def _answer(self, line: bytes) -> bytes:
+        """The reply to one line."""
         server = self.plant_server
         try:
             mac, payload = unframe(line)
@@ -357,7 +353,7 @@ class _Handler(socketserver.BaseRequestHandler):
                 raise ProtocolError("hello sent twice on one connection")
             hello = parse_hello(request)
             self.client, self.client_nonce = hello.client, hello.nonce
-            return json.dumps(server.hello_reply()).encode(), False
+            return json.dumps(server.hello_reply()).encode()
         if op == "evaluate":
             if self.client is None:
                 raise ProtocolError("send hello before evaluate")
@@ -365,7 +361,7 @@ class _Handler(socketserver.BaseRequestHandler):
             evaluate = parse_evaluate(
                 request, server.plant.space, limits.max_batch, limits.max_trajectory_batch
             )
-            return server.answer(self.client, evaluate), True
+            return server.answer(self.client, evaluate)
         raise ProtocolError(f"unknown op {op!r:.40}; use hello or evaluate")
 
     def _reply(self, reply: dict[str, Any]) -> None:

@@ -8,12 +8,9 @@ from __future__ import annotations
 from collections.abc import Sequence
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 import numpy as np
 
+from myodrive.figure import subplots
 from myodrive.insect.data import TICKS_PER_SAMPLE, InsectData
 from myodrive.insect.plant import Evaluation
 from myodrive.recording import FloatArray
@@ -56,7 +53,7 @@ def figure_transform(
 ) -> Path:
     """Fig. 4: EMG -> input pressure -> inlet duty -> actuator pressure -> joint angle."""
     tr, t, keep, ts, keep_s = _window(data, evaluation, index, window_s)
-    fig, axes = plt.subplots(5, 1, sharex=True, figsize=(10, 11))
+    fig, axes = subplots(5, 1, sharex=True, figsize=(10, 11))
     for i, muscle in enumerate(("levator", "depressor")):
         axes[0].plot(t[keep], data.emg.data[i, keep], lw=0.6, label=muscle)
         axes[1].plot(t[keep], tr[f"input_pressure_{muscle}_kpa"][keep], lw=0.6, label=muscle)
@@ -79,7 +76,6 @@ def figure_transform(
     fig.suptitle("EMG transformation (like the seed's Fig. 4)")
     fig.tight_layout()
     fig.savefig(out, dpi=110)
-    plt.close(fig)
     return out
 
 
@@ -87,7 +83,7 @@ def figure_angles(
     data: InsectData, reference: FloatArray, traces: dict[str, FloatArray], out: Path, title: str
 ) -> Path:
     """Fig. 5b / 6b: animal and robot angle over the scored playing, one line per trace."""
-    fig, axis = plt.subplots(figsize=(11, 4))
+    fig, axis = subplots(figsize=(11, 4))
     axis.plot(_sample_time(data), reference, "k", lw=1.6, label="animal (reference)")
     for name, angle in traces.items():
         axis.plot(_tick_time(data), _scored(data, angle), lw=0.9, label=name)
@@ -98,7 +94,6 @@ def figure_angles(
     axis.set_title(title)
     fig.tight_layout()
     fig.savefig(out, dpi=110)
-    plt.close(fig)
     return out
 
 
@@ -107,7 +102,7 @@ def figure_search(
 ) -> Path:
     """Fig. 5a / 6a: error of every evaluation and the best so far; restarts marked."""
     values = np.asarray(errors, dtype=float)
-    fig, axis = plt.subplots(figsize=(8, 4))
+    fig, axis = subplots(figsize=(8, 4))
     axis.plot(np.arange(values.size), values, ".", ms=3, label="evaluation")
     axis.plot(np.arange(values.size), np.minimum.accumulate(values), lw=1.2, label="best so far")
     for r in restarts:
@@ -120,7 +115,6 @@ def figure_search(
     axis.set_title(title)
     fig.tight_layout()
     fig.savefig(out, dpi=110)
-    plt.close(fig)
     return out
 
 
@@ -134,7 +128,7 @@ def figure_duty(
 ) -> Path:
     """Fig. 7: depressor inlet duty commands against the depressor EMG and the angles."""
     tr, t, keep, ts, keep_s = _window(data, evaluation, index, window_s)
-    fig, axes = plt.subplots(3, 1, sharex=True, figsize=(10, 7))
+    fig, axes = subplots(3, 1, sharex=True, figsize=(10, 7))
     axes[0].plot(t[keep], data.emg.data[1, keep], lw=0.6, color="C1")
     axes[0].set_ylabel("depressor\nEMG [mV]")
     axes[1].step(t[keep], tr["duty_depressor"][keep], where="post", lw=0.8, color="C3")
@@ -149,7 +143,6 @@ def figure_duty(
     fig.suptitle("Depressor inlet duty against EMG and angle (like the seed's Fig. 7)")
     fig.tight_layout()
     fig.savefig(out, dpi=110)
-    plt.close(fig)
     return out
 
 
