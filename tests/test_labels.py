@@ -9,14 +9,12 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from myodrive.errors import FileFormatError, MyodriveError, ParameterError
+from myodrive.io.label_text import fold, normalise, split_unit
 from myodrive.io.labels import (
     DEFAULT_ALIASES,
     LabelWarning,
-    fold,
     load_aliases,
     matcher,
-    normalise,
-    split_unit,
 )
 from myodrive.units import convert, parse_unit
 

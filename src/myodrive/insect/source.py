@@ -28,12 +28,12 @@ import numpy as np
 
 from myodrive.errors import FileFormatError, ParameterError
 from myodrive.io import read
+from myodrive.io.label_text import split_unit
 from myodrive.io.labels import (
     AmbiguousLabelError,
     LabelMatcher,
     MissingChannelError,
     matcher,
-    split_unit,
 )
 from myodrive.preprocess import Resample
 from myodrive.recording import Recording

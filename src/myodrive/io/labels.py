@@ -39,9 +39,7 @@ User aliases (TOML)::
 from __future__ import annotations
 
 import difflib
-import re
 import tomllib
-import unicodedata
 import warnings
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
@@ -49,9 +47,10 @@ from pathlib import Path
 from typing import Literal
 
 from myodrive.errors import ChannelError, FileFormatError, ParameterError
-from myodrive.io.label_aliases import DEFAULT_ALIASES, NOISE_WORDS, QUANTITY, SCOPED
+from myodrive.io.label_aliases import DEFAULT_ALIASES, QUANTITY, SCOPED
+from myodrive.io.label_text import bracketed, edit_distance, fold, normalise, split_unit
 from myodrive.recording import Recording
-from myodrive.units import parse_unit, quantity
+from myodrive.units import quantity
 
 
 class LabelWarning(UserWarning):
@@ -65,10 +64,6 @@ class AmbiguousLabelError(ChannelError):
 class MissingChannelError(ChannelError):
     """A command needs a channel (muscle, angle, force) that the recording does not hold."""
 
-
-_CHANNEL_NUMBER = re.compile(r"^(ch|chan|channel|canal|kanal|sensor|emg|semg)\d*$")
-_BRACKETED = re.compile(r"[\[(]\s*([^\])]+?)\s*[\])]\s*$")
-_UNIT_BRACKET = re.compile(r"\s*[\[(]\s*([^\])]*)\s*[\])]\s*$")
 
 How = Literal["exact", "normalised", "alias", "abbreviation", "near", "none"]
 
@@ -99,68 +94,6 @@ class LabelMatch:
     def label(self) -> str:
         """The label to use: the canonical name, or the written label when unmatched."""
         return self.canonical if self.canonical is not None else self.written.strip()
-
-
-def fold(text: str) -> str:
-    """Case, accents, punctuation and whitespace folded: ``"Flexo-Extensión"`` ->
-    ``"flexo extension"``."""
-    decomposed = unicodedata.normalize("NFKD", text)
-    plain = "".join(c for c in decomposed if not unicodedata.combining(c))
-    plain = plain.casefold().replace("µ", "u").replace("μ", "u")
-    return " ".join(re.sub(r"[^0-9a-z]+", " ", plain).split())
-
-
-def split_unit(label: str) -> tuple[str, str | None]:
-    """A label and the unit written into it: ``"RF [mV]"``, ``"RF (mV)"``, ``"RF_mV"`` and
-    ``"RF mV"`` -> ``("RF", "mV")``; a label without a recognised unit -> ``(label, None)``
-    (``"VM (R)"`` keeps its side marker)."""
-    text = label.strip()
-    bracket = _UNIT_BRACKET.search(text)
-    if bracket and bracket.start() > 0:
-        unit = parse_unit(bracket.group(1))
-        if unit is not None:
-            return text[: bracket.start()].strip(), unit
-    head, sep, tail = text.replace("_", " ").rpartition(" ")
-    if sep and head.strip():
-        unit = parse_unit(tail)
-        if unit is not None and unit != "N":  # a bare "N" is more often a side or a name
-            return text[: len(head)].strip(), unit
-    return text, None
-
-
-def normalise(label: str, keep_digits: bool = False) -> str:
-    """The comparison form of a label: folded, unit mark and noise words removed, and
-    (unless ``keep_digits``) bare numbers such as a channel number (``"Channel 3 - RF"``,
-    ``"RF 2"``) dropped, unless a number is all there is."""
-    name, _ = split_unit(label)
-    words = [w for w in fold(name).split() if w not in NOISE_WORDS and not _CHANNEL_NUMBER.match(w)]
-    if keep_digits:
-        return " ".join(words)
-    kept = [w for w in words if not w.isdigit()]
-    return " ".join(kept or words)
-
-
-def _bracketed(label: str) -> str | None:
-    """The text in a label's last brackets when it is no unit (``"Sensor 3 (VL)"``)."""
-    found = _BRACKETED.search(label)
-    if found is None or parse_unit(found.group(1)) is not None:
-        return None
-    return found.group(1)
-
-
-def _distance(a: str, b: str) -> int:
-    """Optimal string alignment distance (edits, with adjacent transpositions)."""
-    previous2: list[int] = []
-    previous = list(range(len(b) + 1))
-    for i, ca in enumerate(a, start=1):
-        current = [i] + [0] * len(b)
-        for j, cb in enumerate(b, start=1):
-            cost = 0 if ca == cb else 1
-            current[j] = min(previous[j] + 1, current[j - 1] + 1, previous[j - 1] + cost)
-            if i > 1 and j > 1 and ca == b[j - 2] and a[i - 2] == cb:
-                current[j] = min(current[j], previous2[j - 2] + 1)
-        previous2, previous = previous, current
-    return previous[-1]
 
 
 def _allowed_edits(text: str, short_ok: bool = False) -> int:
@@ -261,7 +194,7 @@ class LabelMatcher:
         if measured is not None:  # "Fx [N]" is a force, never the knee angle FX
             allowed = {c for c in allowed if QUANTITY.get(c, "voltage") == measured}
         found = self._match(written, allowed, short_ok=among is not None and len(allowed) > 1)
-        inner = _bracketed(written)
+        inner = bracketed(written)
         if found.canonical is None and inner is not None:
             again = self._match(inner, allowed, short_ok=False)
             if again.canonical is not None:
@@ -271,14 +204,14 @@ class LabelMatcher:
     def _match(self, written: str, allowed: set[str], short_ok: bool) -> LabelMatch:
         if written.strip() in allowed:
             return LabelMatch(written, written.strip(), "exact")
-        for key, table in ((normalise(written, keep_digits=True), self._exact),
-                           (normalise(written), self._loose)):  # fmt: skip
-            owner = table.get(key)
+        key = normalise(written)
+        for form, table in ((normalise(written, keep_digits=True), self._exact),
+                            (key, self._loose)):  # fmt: skip
+            owner = table.get(form)
             if owner in allowed:
                 assert owner is not None
-                how: How = "normalised" if key == normalise(owner) else "alias"
-                return LabelMatch(written, owner, how, key)
-        key = normalise(written)
+                how: How = "normalised" if form == normalise(owner) else "alias"
+                return LabelMatch(written, owner, how, form)
         if not key or key in self._exact or key in self._loose:
             return LabelMatch(written, None, "none")  # nothing, or another muscle's name
         words = key.split()
@@ -298,7 +231,7 @@ class LabelMatcher:
             (distance, c, form)
             for c in allowed
             for form in self._forms[c]
-            if _allowed_edits(form, short_ok) and (distance := _distance(key, form)) <= budget
+            if _allowed_edits(form, short_ok) and (distance := edit_distance(key, form)) <= budget
         ]
         if near:
             best = min(d for d, _, _ in near)
