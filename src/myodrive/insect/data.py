@@ -24,10 +24,11 @@ SLOW_BY = math.sqrt(LENGTH_RATIO)
 TICKS_PER_SAMPLE = 10  # valve-duty updates per angle sample (and per PWM period)
 N_STEPS = 7
 
+EMG_STOP_HZ = 279.5  # the EMG low-pass's stop edge, at the robot's time base
 EMG_PIPELINE = Pipeline(
     steps=[
         TimeScale(length_ratio=LENGTH_RATIO),
-        LowpassSpec(pass_hz=224.0, stop_hz=279.5),
+        LowpassSpec(pass_hz=224.0, stop_hz=EMG_STOP_HZ),
         Resample(fs_hz=559.0),
     ]
 )

@@ -26,7 +26,9 @@ from pathlib import Path
 
 import numpy as np
 
+from myodrive.datasets.cockroach import VIDEO_RATE_HZ
 from myodrive.errors import FileFormatError, ParameterError
+from myodrive.insect.data import EMG_STOP_HZ, SLOW_BY
 from myodrive.io import read
 from myodrive.io.label_text import split_unit
 from myodrive.io.labels import (
@@ -39,8 +41,8 @@ from myodrive.preprocess import Resample
 from myodrive.recording import Recording
 from myodrive.units import convert, parse_unit, quantity
 
-ANGLE_RATE_HZ = 250.0  # the animal's video rate the preprocessing expects
-MIN_EMG_RATE_HZ = 2.0 * 279.5 * 20.0**0.5  # the low-pass stop edge, after slowing
+ANGLE_RATE_HZ = VIDEO_RATE_HZ  # the animal's video rate the preprocessing expects
+MIN_EMG_RATE_HZ = 2.0 * EMG_STOP_HZ * SLOW_BY  # the low-pass's stop edge, before slowing
 
 Aliases = Mapping[str, Iterable[str]] | str | Path | None
 

@@ -37,21 +37,36 @@ def existing_file(path: str | Path) -> Path:
     return file
 
 
-def read_text_lines(path: Path, encoding: str = "utf-8") -> list[str]:
-    """Lines of a text file, accepting CRLF, bare CR and LF line ends alike.
+def decode_text_lines(path: Path, encodings: tuple[str, ...] = ("utf-8",)) -> tuple[list[str], str]:
+    """Lines of a text file in the first of ``encodings`` that decodes it, and that
+    encoding; CRLF, bare CR and LF line ends alike, a final empty line dropped.
 
-    A final empty line (the file ends with a line break) is dropped.
+    Raises
+    ------
+    FileFormatError
+        No encoding decodes the file.
+    EmptyFileError
+        The file holds only blank lines.
     """
-    try:
-        text = path.read_bytes().decode(encoding)
-    except UnicodeDecodeError as exc:
-        raise FileFormatError(path, f"not a {encoding} text file ({exc.reason})") from exc
-    lines = _LINE_BREAK.split(text)
-    if lines and lines[-1] == "":
-        lines.pop()
-    if not any(line.strip() for line in lines):
-        raise EmptyFileError(path, "the file holds only blank lines")
-    return lines
+    raw = path.read_bytes()
+    for encoding in encodings:
+        try:
+            text = raw.decode(encoding)
+        except UnicodeDecodeError as exc:
+            reason = exc.reason
+            continue
+        lines = _LINE_BREAK.split(text)
+        if lines and lines[-1] == "":
+            lines.pop()
+        if not any(line.strip() for line in lines):
+            raise EmptyFileError(path, "the file holds only blank lines")
+        return lines, encoding
+    raise FileFormatError(path, f"not a {' or '.join(encodings)} text file ({reason})")
+
+
+def read_text_lines(path: Path, encoding: str = "utf-8") -> list[str]:
+    """Lines of a text file (:func:`decode_text_lines` with one encoding)."""
+    return decode_text_lines(path, (encoding,))[0]
 
 
 def parse_float(cell: str, path: Path, line_number: int, column: int) -> float:

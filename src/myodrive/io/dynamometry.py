@@ -26,6 +26,7 @@ import warnings
 import zipfile
 from collections.abc import Iterable, Mapping
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -91,14 +92,20 @@ def _check_zip(path: Path) -> None:
         raise FileFormatError(path, f"the workbook declares {total} unzipped bytes: refused")
 
 
-def _read_book(path: Path) -> dict[str, pd.DataFrame]:
+def _read_excel(path: Path, **options: Any) -> Any:
+    """``pandas.read_excel`` on a file first checked by :func:`_check_zip`; every failure
+    of the spreadsheet library becomes a :class:`FileFormatError`."""
     _check_zip(path)
     try:
-        book = pd.read_excel(path, sheet_name=None, header=None)
+        return pd.read_excel(path, **options)
     except Exception as exc:  # openpyxl and zipfile raise dozens of kinds on a bad file
         raise FileFormatError(
             path, f"not a readable xlsx workbook ({type(exc).__name__}: {exc})"
         ) from exc
+
+
+def _read_book(path: Path) -> dict[str, pd.DataFrame]:
+    book = _read_excel(path, sheet_name=None, header=None)
     return {str(name): frame for name, frame in book.items()}
 
 
@@ -252,11 +259,7 @@ def read_demographics(path: str | Path) -> list[dict[str, float | str]]:
         Not a readable workbook, other columns, or cells that are not numbers.
     """
     file = existing_file(path)
-    _check_zip(file)
-    try:
-        table = pd.read_excel(file, header=0)
-    except Exception as exc:  # openpyxl and zipfile raise dozens of kinds on a bad file
-        raise FileFormatError(file, f"not a readable xlsx workbook ({type(exc).__name__})") from exc
+    table = _read_excel(file, header=0)
     expected = ["Age", "Weight", "Height", "BBS Score"]
     if list(table.columns) != expected:
         raise FileFormatError(file, f"columns {list(table.columns)}, expected {expected}")

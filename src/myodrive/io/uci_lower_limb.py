@@ -39,7 +39,7 @@ from typing import Literal
 import numpy as np
 
 from myodrive.errors import FileFormatError, ParameterError, TruncatedFileError
-from myodrive.io._common import existing_file
+from myodrive.io._common import decode_text_lines, existing_file
 from myodrive.io.labels import MissingChannelError, matcher
 from myodrive.recording import Recording
 from myodrive.units import convert, parse_unit, quantity
@@ -48,7 +48,6 @@ EMG_RATE_HZ = 1000.0
 SOURCE = "UCI EMG Dataset in Lower Limb (Sanchez & Sotelo), CC BY 4.0"
 ANGLE = "FX"
 ENCODINGS = ("utf-8-sig", "cp1252", "latin-1")
-_LINE_BREAK = re.compile(r"\r\n|\r|\n")
 _CHANNEL_LINE = re.compile(
     r"^Channel\s+(?P<number>\d+):\s*'(?P<name>[^']*)',\s*(?P<count>\d+)\s+values,\s*"
     r"engineering units:\s*(?P<unit>[^,]*)(?P<rest>.*)$"
@@ -67,22 +66,6 @@ def looks_like_uci(path: Path) -> bool:
     with path.open("rb") as handle:
         head = handle.read(13)
     return head.removeprefix(b"\xef\xbb\xbf").startswith(b"File Name:")
-
-
-def _decode(path: Path) -> tuple[list[str], str]:
-    """The file's lines and the encoding that read it: UTF-8, else Windows cp1252, else
-    Latin-1 (which reads any bytes)."""
-    raw = path.read_bytes()
-    for encoding in ENCODINGS:
-        try:
-            text = raw.decode(encoding)
-        except UnicodeDecodeError:
-            continue
-        lines = _LINE_BREAK.split(text)
-        if lines and lines[-1] == "":
-            lines.pop()
-        return lines, encoding
-    raise AssertionError("latin-1 decodes any bytes")  # pragma: no cover
 
 
 def _native_rate(rest: str, line: int, path: Path) -> float:
@@ -227,7 +210,7 @@ def load_uci_txt(
     if goniometer not in ("native", "logged"):
         raise ParameterError(f"goniometer must be 'native' or 'logged', got {goniometer!r}")
     file = existing_file(path)
-    lines, encoding = _decode(file)
+    lines, encoding = decode_text_lines(file, ENCODINGS)  # Latin-1 reads any bytes
     channels, has_digital, first = _parse_header(lines, file, aliases)
     angle_at = _angle_position(channels, file)
     emg_at = [i for i in range(len(channels)) if i != angle_at]
