@@ -272,9 +272,10 @@ def test_exo_writes_the_figure_and_summary(tmp_path, capsys):
     assert summary["peak_emg_torque_Nm"] < summary["unsupported"]["peak_emg_torque_Nm"]
     assert (tmp_path / "fig5.png").stat().st_size > 20_000
     table = np.loadtxt(tmp_path / "trajectories.csv", delimiter=",", skiprows=1)
-    assert table.shape == (3500, 22)
     header = (tmp_path / "trajectories.csv").read_text().split("\n", 1)[0].split(",")
-    assert header[-1] == "clutch_released" and table[-1, -1] == 1.0  # released after 2.8 s
+    assert table.shape == (3500, len(header)) and header[0] == "time_s"
+    assert {"knee_flexion_deg", "emg_torque_nm", "command_m_per_s", "hall_deg"} <= set(header)
+    assert table[-1, header.index("clutch_released")] == 1.0  # released after 2.8 s
 
 
 def test_dhbm_validate_on_the_real_trials(tmp_path, capsys):

@@ -33,8 +33,9 @@ def test_the_digest_follows_what_the_kernels_reach(package_copy):
     sources = {
         p.relative_to(package_copy).as_posix() for p in compiled.kernel_sources(package_copy)
     }
-    # the compiled laws the orthosis kernel calls, the layout constants it reads, the ADC
-    assert {"exo/kernel.py", "exo/laws.py", "exo/layout.py", "adc.py"} <= sources
+    # the orthosis's blocks, the compiled laws they call, the ADC, and the generator of the
+    # compositions (a generated system calls the blocks' code)
+    assert {"exo/wearer.py", "exo/laws.py", "adc.py", "blocks/codegen.py"} <= sources
     assert "cli/main.py" not in sources and "io/labels.py" not in sources
     before = compiled.sources_digest(package_copy)
     _touch(package_copy / "cli" / "main.py", "\n# a comment\n")
@@ -42,7 +43,7 @@ def test_the_digest_follows_what_the_kernels_reach(package_copy):
     _touch(package_copy / "exo" / "laws.py", "\nSOMETHING = 1.0\n")
     changed = compiled.sources_digest(package_copy)
     assert changed != before
-    _touch(package_copy / "exo" / "layout.py", "\nOTHER = 2\n")
+    _touch(package_copy / "blocks" / "codegen.py", "\nOTHER = 2\n")
     assert compiled.sources_digest(package_copy) not in (before, changed)
 
 

@@ -10,11 +10,16 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from myodrive.errors import ParameterError
-from myodrive.exo import laws, layout
+from myodrive.exo import laws
 from myodrive.exo.experiment import run_experiment
-from myodrive.exo.model import initial_state, muscle_arms
 from myodrive.exo.params import ControlParams, OrthosisParams, WearerParams
 from myodrive.exo.runner import Fault, Setup, Stream, simulate
+
+
+def _part(setup: Setup, block: str, part: str = "p"):
+    """One block's record of the setup's start state."""
+    system = setup.system()
+    return system.part(setup.initial_state(system), block, part)[0]
 
 
 def test_minimum_jerk_reaches_its_end_at_rest_with_its_closed_form_peak_speed():
@@ -37,7 +42,7 @@ def test_inverse_force_inverts_the_emg_to_force_curve(a):
 
 def test_actuator_moment_arm_is_the_length_derivative_and_never_vanishes():
     orthosis = OrthosisParams()
-    p = Setup(orthosis=orthosis).packed()
+    p = _part(Setup(orthosis=orthosis), "support")
     angles = np.radians(np.linspace(orthosis.knee_min_deg, orthosis.knee_max_deg, 23))
     arms = np.array([laws.moment_arm(p, a) for a in angles])
     lengths = np.array([orthosis.length_m(a) for a in angles])
@@ -50,8 +55,7 @@ def test_actuator_moment_arm_is_the_length_derivative_and_never_vanishes():
 def test_knee_dynamics_conserve_energy_without_input(task):
     """M th'' + bias = gravity with no torque and no damping: kinetic plus potential energy
     (potential from integrating the gravity term) stays constant under RK4."""
-    p = Setup(task=task).packed()
-    p[layout.P_ONSET] = -10.0  # the trailing leg's support already gone: a constant load
+    p = _part(Setup(task=task), "limb")  # share on the floor 0: a constant load
 
     def accel(theta, omega):
         inertia, bias, gravity, _ = laws.task_terms(p, theta, omega, 0.0)
@@ -78,11 +82,11 @@ def test_knee_dynamics_conserve_energy_without_input(task):
 
 def test_initial_state_is_at_rest_and_the_envelopes_are_settled():
     setup = Setup(task="step", support=1.0)
-    p = setup.packed()
-    x = initial_state(p, setup.orthosis, muscle_arms())
-    b0, b1, _, a1, _ = p[layout.P_SOS : layout.P_SOS + 5]
+    x = _part(setup, "myoprocessor", "x")["filter"]
+    b0, b1, _, a1, _ = _part(setup, "myoprocessor")["sos"]
+    assert _part(setup, "limb", "x")["omega_rad_s"] == 0.0
     for n in range(3):  # a constant input leaves a settled filter unchanged
-        z1, z2 = x[layout.X_ENV + 2 * n], x[layout.X_ENV + 2 * n + 1]
+        z1, z2 = x[2 * n], x[2 * n + 1]
         level = z1 / (1 - b0)
         assert b0 * level + z1 == pytest.approx(level)
         assert b1 * level - a1 * level + z2 == pytest.approx(z1)
@@ -93,8 +97,9 @@ def test_streaming_runner_equals_the_batch_run():
     batch = simulate(setup)
     stream = Stream(setup)
     rows = np.array([stream.step() for _ in range(setup.n_ticks)])
-    for i, name in enumerate(layout.FIELDS):
-        np.testing.assert_array_equal(rows[:, i], batch[name], err_msg=name)
+    assert set(rows.dtype.names) == set(batch.fields)
+    for name in batch.fields:
+        np.testing.assert_array_equal(rows[name], batch[name], err_msg=name)
     assert stream.events == batch.events
     with pytest.raises(ParameterError):
         stream.step()
@@ -275,7 +280,7 @@ def test_bad_setups_are_refused():
     with pytest.raises(ParameterError):
         Fault("force-broken", 1.0)
     with pytest.raises(ParameterError):
-        Setup(task="run").packed()
+        Setup(task="run")
     with pytest.raises(ParameterError):
         Setup(controller_emg_mv=np.zeros((3, 5))).emg_override()
     with pytest.raises(ValueError, match="knee_max_deg"):
@@ -322,19 +327,36 @@ def test_dhbm_on_a_real_sitting_extension_trial():
     assert set(result["100ms"]) == {"dhbm", "hold", "constant_speed"}
 
 
+def _dhbm_alone(p, angle_deg, speed, torque, accel=0.0, measured=0.0, support=0.0):
+    """The DHBM block alone on one sample of recorded inputs: its target [rad]."""
+    from myodrive.blocks.replay import replay
+    from myodrive.exo.control import DHBM
+
+    inputs = {
+        "dhbm.torque_nm": [torque],
+        "dhbm.actuator_measured_nm": [measured],
+        "dhbm.support": [support],
+        "dhbm.angle_deg": [angle_deg],
+        "dhbm.speed_rad_s": [speed],
+        "dhbm.accel_rad_s2": [accel],
+    }
+    params = {name: p[name] for name in p.dtype.names}
+    return float(replay([DHBM], inputs, {"dhbm": params})["dhbm.target_rad"][0])
+
+
 def test_dhbm_step_is_the_open_chain_model_and_runs_at_100_hz():
-    from myodrive.exo import kernel
     from myodrive.exo.dhbm import OpenChain
 
     setup = Setup(task="extension", method="dhbm")
-    p = setup.packed()
-    assert p[layout.P_HIGH_EVERY] == 10 and p[layout.P_HORIZON] == 0.02
+    schedule = setup.system().schedule
+    assert schedule.ratio("dhbm") == 10 * schedule.ratio("monitor")  # 100 Hz under 1 kHz
+    p = _part(setup, "dhbm")
+    assert p["horizon_s"] == 0.02
     body = OpenChain.of()
     for theta, omega, torque in ((1.2, 0.0, 5.0), (0.6, -1.0, 12.0), (0.3, 0.5, -2.0)):
         expected = body.forward(theta, omega, torque, 0.02)[0]
-        assert kernel.dhbm_target(p, theta, omega, torque, 0.0) == pytest.approx(
-            expected, abs=1e-12
-        )
+        target = _dhbm_alone(p, math.degrees(theta), omega, torque)  # not attached: (1 + 0) T
+        assert target == pytest.approx(expected, abs=1e-12)
     run = simulate(setup)
     target = run["target_flexion_deg"]
     changes = np.flatnonzero(np.diff(target) != 0) + 1
@@ -342,9 +364,9 @@ def test_dhbm_step_is_the_open_chain_model_and_runs_at_100_hz():
     assert np.sqrt(np.mean((run["knee_flexion_deg"] - target) ** 2)) < 1.5
     assert np.sqrt(np.mean((run["knee_flexion_deg"] - run["intended_flexion_deg"]) ** 2)) < 3.0
     with pytest.raises(ParameterError, match="whole ticks"):
-        Setup(control=ControlParams(dhbm_period_s="0.0105"), method="dhbm").packed()
+        Setup(control=ControlParams(dhbm_period_s="0.0105"), method="dhbm")
     with pytest.raises(ParameterError, match="unknown method"):
-        Setup(method="magic").packed()
+        Setup(method="magic")
 
 
 def test_the_body_models_other_generalised_force_enters_its_acceleration():
@@ -353,22 +375,25 @@ def test_the_body_models_other_generalised_force_enters_its_acceleration():
     ``M th'' + bias = gravity - torque - c th' + other`` says."""
     from scipy.integrate import solve_ivp
 
-    from myodrive.exo import kernel
-
-    p = Setup(task="step", method="dhbm").packed()
-    theta, horizon, other = float(p[layout.P_TH_START]), 0.02, 30.0
-    alone = laws.simulate_knee(p, theta, 0.0, 0.0, 0.0, horizon, 1e9)[0]
-    pushed = laws.simulate_knee(p, theta, 0.0, 0.0, other, horizon, 1e9)[0]
-    inertia = laws.task_terms(p, theta, 0.0, 1e9)[0]
+    setup = Setup(task="step", method="dhbm")
+    p = _part(setup, "dhbm")
+    theta, horizon, other = float(_part(setup, "wearer")["start_rad"]), 0.02, 30.0
+    alone = laws.simulate_knee(p, theta, 0.0, 0.0, 0.0, horizon, 0.0)[0]
+    pushed = laws.simulate_knee(p, theta, 0.0, 0.0, other, horizon, 0.0)[0]
+    inertia = laws.task_terms(p, theta, 0.0, 0.0)[0]
     assert pushed - alone == pytest.approx(other / inertia * horizon**2 / 2, rel=0.02)
 
     def rhs(_t, y):
-        m, bias, gravity, _ = laws.task_terms(p, y[0], y[1], 1e9)
-        return [y[1], (gravity - bias - p[layout.P_DAMP] * y[1] + other) / m]
+        m, bias, gravity, _ = laws.task_terms(p, y[0], y[1], 0.0)
+        return [y[1], (gravity - bias - p["damping_nms"] * y[1] + other) / m]
 
     exact = solve_ivp(rhs, (0.0, horizon), [theta, 0.0], rtol=1e-12, atol=1e-12).y[0, -1]
     assert pushed == pytest.approx(exact, abs=1e-9)
-    assert kernel.dhbm_target(p, theta, 0.0, 0.0, other) == pytest.approx(pushed, abs=1e-12)
+    # the block at rest: inverse dynamics give other = -gravity (+ the measured torques)
+    gravity = laws.task_terms(p, theta, 0.0, 0.0)[2]
+    held = laws.simulate_knee(p, theta, 0.0, 0.0, -gravity + other, horizon, 0.0)[0]
+    target = _dhbm_alone(p, math.degrees(theta), 0.0, 0.0, measured=other)
+    assert target == pytest.approx(held, abs=1e-9)
 
 
 def test_the_calibration_session_fits_the_torque_without_knowing_the_truth():

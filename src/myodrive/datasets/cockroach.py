@@ -6,11 +6,11 @@ No public recording of this preparation exists, so it is generated, seeded and b
 reproducible. The physiology behind each choice:
 
 - **Stepping.** 7 steps in about 3 s of animal time (2.3 Hz), as in the insect paper's data
-  (Rutter et al. 2007 [the seed], §II.A). Slow walking with a duty factor of about 0.6
+  ([rutter-insect], §II.A). Slow walking with a duty factor of about 0.6
   (stance 60 % of the cycle; Watson & Ritzmann 1998, J Comp Physiol A 182:11-22); each step's
   period varies by 4 % (s.d.), the step-to-step variability of slow walking.
 - **Depressor (Ds).** In slow walking the trochanteral depressor is driven by one slow
-  excitatory motor neuron, Ds (the seed, §II.C; Pearson & Iles 1971, J Exp Biol 54:215-232);
+  excitatory motor neuron, Ds ([rutter-insect], §II.C; Pearson & Iles 1971, J Exp Biol 54:215-232);
   it fires through stance at 100-280 Hz, rising at stance onset and falling before lift-off
   (Watson & Ritzmann 1998). Its spikes are the large units of the depressor channel.
 - **Levator.** Several levator motor neurons fire during swing (Pearson & Iles 1970, J Exp
@@ -19,11 +19,12 @@ reproducible. The physiology behind each choice:
   a difference-of-Gaussians waveform (first phase positive, second negative, 60 % of it)
   with 8 % amplitude jitter per spike.
 - **Crosstalk.** Each electrode picks up 12 % of the antagonist's activity, low-pass
-  filtered by the tissue (2nd-order, 1 kHz) — the crosstalk the seed's discussion blames for
+  filtered by the tissue (2nd-order, 1 kHz) — the crosstalk [rutter-insect]'s discussion blames for
   the "noise" before bursts.
 - **Pre-burst episodes.** In 70 % of the steps a low-level episode of small units (12 % of a
   Ds spike) at about 60 Hz precedes the depressor burst by 40-120 ms, "noise in the signal
-  either from crosstalk with the levator EMG or some other neuronal activity" (the seed, §IV).
+  either from crosstalk with the levator EMG or some other neuronal activity"
+  ([rutter-insect], §IV).
 - **Recording noise.** 15 uV (r.m.s.) white amplifier noise and 8 uV of 60 Hz mains hum
   (a North-American laboratory).
 - **Joint angle.** Insect legs are light: passive elastic and viscous forces dominate their
@@ -33,7 +34,7 @@ reproducible. The physiology behind each choice:
   insect muscle; Ahn & Full 2002, J Exp Biol 205:379-389 for cockroach leg muscle
   kinetics), the depressor extends the joint and the levator flexes it against a passive
   spring toward a rest angle, with a viscous time constant of 40 ms. The model's output is
-  mapped affinely onto the 28-104 deg range the seed reports for the animal (180 deg =
+  mapped affinely onto the 28-104 deg range [rutter-insect] reports for the animal (180 deg =
   coxa and femur in line). The video is sampled at 250 Hz with 0.8 deg of digitising noise
   (s.d.) and quantised to 0.1 deg.
 """

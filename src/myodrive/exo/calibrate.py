@@ -1,4 +1,4 @@
-"""The paper's calibration session on the simulated wearer: isometric contractions with the
+"""[fleischer2006]'s calibration session on the simulated wearer: isometric contractions with the
 orthosis locked, EMG and the load cell's torque recorded, the myoprocessor fitted by the
 table method (:class:`myodrive.myo.calibration.Myoprocessor`). The controller then knows
 only this calibration, never the wearer's true parameters.
@@ -7,7 +7,7 @@ Protocol (seeded): the knee locked at 60 deg flexion, seated (no floor contact);
 of the extensors with two different rectus femoris / vastus lateralis shares (so that
 their parameters can be told apart) and of the semitendinosus, each a slow ramp up to
 about 80 % of maximum, a hold and a ramp down, separated by rest. The load cell's force
-and the envelopes are both low-passed at 2 Hz, as in the paper.
+and the envelopes are both low-passed at 2 Hz, as in [fleischer2006].
 """
 
 from __future__ import annotations
@@ -17,9 +17,10 @@ import math
 import numpy as np
 
 from myodrive.errors import ParameterError
-from myodrive.exo import laws, layout
+from myodrive.exo import laws
 from myodrive.exo.model import MUSCLES, Calibration, inputs, muscle_arms
 from myodrive.exo.params import OrthosisParams, WearerParams
+from myodrive.exo.wearer import EMG_STEP_MV
 from myodrive.myo.calibration import Myoprocessor
 from myodrive.preprocess import Envelope, Lowpass
 from myodrive.recording import FloatArray, Recording
@@ -54,7 +55,7 @@ def session(
     for k in range(n):
         state += alpha * (excitation[:, k] - state)
         activation[:, k] = state
-    arms = muscle_arms()
+    arms = muscle_arms().ravel()
     theta = math.radians(KNEE_DEG)
     torque = np.zeros(n)
     for m in range(3):
@@ -72,7 +73,7 @@ def session(
     level = np.asarray(wearer.s_max_mv)[:, None] * excitation
     emg = level * carrier * math.sqrt(math.pi / 2)
     emg += wearer.emg_noise_mv * rng.standard_normal(emg.shape)
-    emg = np.clip(np.round(emg / layout.EMG_STEP_MV) * layout.EMG_STEP_MV, -5.0, 5.0)
+    emg = np.clip(np.round(emg / EMG_STEP_MV) * EMG_STEP_MV, -5.0, 5.0)
     return emg, measured, excitation
 
 

@@ -1,13 +1,13 @@
 """The Dynamic Human Body Model for the open chain (sitting leg extension): the knee torque
 from EMG, the body model simulated forward over short steps from the current kinematics.
 
-The paper's DHBM takes the supported knee's torque from the myoprocessor and every other
+[fleischer2006]'s DHBM takes the supported knee's torque from the myoprocessor and every other
 joint torque and contact force from inverse dynamics on the current kinematics, holds them
 for a step of 20 ms, and simulates the body model forward; the resulting knee angle is the
 target of the position loop. Sitting with the thigh on the chair, the only moving segment
 is the shank with the foot and no other joint or contact acts on it, so the model is the
 knee's equation ``I th'' = m g r cos(th) - tau_knee - c th'`` (flexion th [rad], 0 =
-straight, pi/2 = hanging; tau extension positive [N m]), the case the paper found the DHBM
+straight, pi/2 = hanging; tau extension positive [N m]), the case [fleischer2006] found the DHBM
 to handle. Segment parameters come from Winter's table (:mod:`myodrive.leg.anthropometry`).
 """
 
@@ -18,13 +18,12 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
+from myodrive.blocks import record_dtype
 from myodrive.errors import LengthMismatchError, NonFiniteDataError, ParameterError
-from myodrive.exo import laws, layout
+from myodrive.exo import control, laws
 from myodrive.exo.model import task_geometry
 from myodrive.exo.params import WearerParams
 from myodrive.recording import FloatArray
-
-G_MS2 = 9.80665
 
 
 @dataclass(frozen=True)
@@ -44,25 +43,28 @@ class OpenChain:
         geo = task_geometry("extension", wearer)
         return cls(geo["mass"], geo["com"], geo["inertia"], wearer.knee_damping_nms)
 
-    def gravity_nm(self, flexion_rad: ArrayLike) -> FloatArray:
-        """Gravity's flexing torque about the knee [N m]."""
-        return np.asarray(self.mass_kg * G_MS2 * self.com_m * np.cos(flexion_rad))
-
     def inverse(self, flexion: ArrayLike, speed: ArrayLike, accel: ArrayLike) -> FloatArray:
         """The extension torque [N m] that gives the motion (flexion [rad], its speed
-        [rad/s] and acceleration [rad/s^2])."""
-        theta, omega, alpha = (np.asarray(v, dtype=float) for v in (flexion, speed, accel))
-        return np.asarray(
-            self.gravity_nm(theta) - self.inertia_kgm2 * alpha - self.damping_nms * omega
+        [rad/s] and acceleration [rad/s^2]): the knee's equation of
+        :func:`myodrive.exo.laws.task_terms` solved for the torque."""
+        theta, omega, alpha = np.broadcast_arrays(
+            *(np.asarray(v, dtype=float) for v in (flexion, speed, accel))
         )
+        params = self.params()
+        torque = np.empty(theta.shape)
+        for i in np.ndindex(theta.shape):
+            inertia, bias, gravity, _ = laws.task_terms(params, theta[i], omega[i], 0.0)
+            torque[i] = gravity - bias - inertia * alpha[i] - self.damping_nms * omega[i]
+        return torque
 
-    def packed(self) -> FloatArray:
-        """The model as the orthosis kernel's packed constants (extension task)."""
-        p = np.zeros(layout.N_P)
-        p[layout.P_TASK] = layout.TASK_EXTENSION
-        p[layout.P_MASS], p[layout.P_COM] = self.mass_kg, self.com_m
-        p[layout.P_INERTIA], p[layout.P_DAMP] = self.inertia_kgm2, self.damping_nms
-        return p
+    def params(self) -> np.void:
+        """The model as the DHBM block's parameter record (extension task, no stops)."""
+        record = np.zeros(1, record_dtype(control.DHBM.params))[0]
+        record["task"] = laws.TASK_EXTENSION
+        record["mass_kg"], record["com_m"] = self.mass_kg, self.com_m
+        record["inertia_kgm2"], record["damping_nms"] = self.inertia_kgm2, self.damping_nms
+        record["knee_min_deg"], record["knee_max_deg"] = -360.0, 360.0
+        return record
 
     def forward(
         self, flexion: float, speed: float, torque_nm: float, duration_s: float, dt: float = 1e-3
@@ -71,7 +73,7 @@ class OpenChain:
         torque (RK4 in steps of at most ``dt``; no joint limits: a prediction, not the
         leg). The same law the orthosis controller runs (:func:`laws.simulate_knee`)."""
         theta, omega = laws.simulate_knee(
-            self.packed(), float(flexion), float(speed), float(torque_nm), 0.0, duration_s, 0.0, dt
+            self.params(), float(flexion), float(speed), float(torque_nm), 0.0, duration_s, 0.0, dt
         )
         return float(theta), float(omega)
 

@@ -1,6 +1,6 @@
 """The exoskeleton paper's experiment on the simulated orthosis: a task under Direct Force
 Control at a support level, beside the same task unsupported; summary and a figure like
-the paper's Fig. 5."""
+[fleischer2006]'s Fig. 5."""
 
 from __future__ import annotations
 
@@ -10,14 +10,14 @@ from typing import Any
 
 import numpy as np
 
+from myodrive.citations import cite
 from myodrive.errors import ParameterError
 from myodrive.exo.calibrate import calibrate
 from myodrive.exo.model import MUSCLES, Calibration
 from myodrive.exo.runner import Fault, Run, Setup, simulate
+from myodrive.exo.system import METHODS
 from myodrive.figure import subplots
 from myodrive.myo.calibration import Myoprocessor
-
-METHODS = ("dfc", "dhbm")
 
 
 def load_calibration(path: Path) -> Calibration:
@@ -42,7 +42,6 @@ def metrics(run: Run) -> dict[str, float | None]:
     wearer's intended motion [deg], the actuator's rms deviation from the support target
     [N m] (DFC) and the knee's from the body model's target [deg] (DHBM)."""
     angle_error = run["knee_flexion_deg"] - run["intended_flexion_deg"]
-    target_error = run["knee_flexion_deg"] - run["target_flexion_deg"]
     torque_error = run["actuator_torque_nm"] - run["support_torque_nm"]
     return {
         "peak_emg_torque_Nm": float(np.max(run["emg_torque_nm"])),
@@ -51,7 +50,9 @@ def metrics(run: Run) -> dict[str, float | None]:
         "rms_tracking_error_deg": float(np.sqrt(np.mean(angle_error**2))),
         "rms_support_error_Nm": float(np.sqrt(np.mean(torque_error**2))),
         "rms_target_error_deg": (
-            float(np.sqrt(np.mean(target_error**2))) if run.method == "dhbm" else None
+            float(np.sqrt(np.mean((run["knee_flexion_deg"] - run["target_flexion_deg"]) ** 2)))
+            if run.method == "dhbm"
+            else None
         ),
         "peak_actuator_force_N": float(np.max(np.abs(run["actuator_force_n"]))),
         "peak_motor_speed_m_per_s": float(np.max(np.abs(run["motor_speed_m_per_s"]))),
@@ -78,10 +79,10 @@ def run_experiment(
     # refuse a bad run (support, duration, a fault that never fires) before the session
     Setup(
         task=task, method=method, support=support, seed=seed, duration_s=duration_s, faults=faults
-    ).packed()
+    )
     source = "given file"
     session_r2 = None
-    if calibration is None:  # the paper's isometric session on the wearer, then hidden truth
+    if calibration is None:  # [fleischer2006]'s isometric session on the wearer, then hidden truth
         calibration, _, session_r2 = calibrate(seed=seed)
         source = "simulated isometric session"
 
@@ -131,7 +132,7 @@ def run_experiment(
 
 
 def figure(baseline: Run, supported: Run, support: float, task: str, path: Path) -> Path:
-    """Knee angle (0 = straight, negative = flexion, as in the paper) and the EMG-derived
+    """Knee angle (0 = straight, negative = flexion, as in [fleischer2006]) and the EMG-derived
     and actuator torques, unsupported above and supported below."""
     fig, axes = subplots(2, 1, figsize=(9, 7), sharex=True)
     for ax, run, level in ((axes[0], baseline, 0.0), (axes[1], supported, support)):
@@ -151,7 +152,10 @@ def figure(baseline: Run, supported: Run, support: float, task: str, path: Path)
         ax.grid(alpha=0.3)
     axes[1].set_xlabel("time [s]")
     name = "Direct Force Control" if supported.method == "dfc" else "the Dynamic Human Body Model"
-    fig.suptitle(f"{task} under {name} (simulated wearer and orthosis; like Fig. 5)")
+    fig.suptitle(
+        f"{task} under {name} (simulated wearer and orthosis; "
+        f"like Fig. 5 of {cite('fleischer2006')})"
+    )
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     return path

@@ -138,7 +138,7 @@ class WearerParams(_Params):
         2.0, gt=0, description="Duration of the intended motion [s] (minimum jerk)."
     )
     onset_s: float = Field(0.5, ge=0, description="Quiet time before the motion [s].")
-    # muscles: rectus femoris, vastus lateralis, semitendinosus (the paper's three)
+    # muscles: rectus femoris, vastus lateralis, semitendinosus ([fleischer2006]'s three)
     true_curvature: tuple[float, float, float] = Field(
         (-1.5, -2.0, -1.0),
         description=("True EMG-to-force curvature A_n of RF, VL, ST (hidden from the controller)."),
@@ -228,7 +228,9 @@ class ControlParams(_Params):
         description="A sensor whose reading has not updated for this long is stale [s].",
     )
     rate_hz: float = Field(
-        1000.0, gt=0, description="The low-level loop's rate [Hz] (the paper: 1 kHz; DFC's both)."
+        1000.0,
+        gt=0,
+        description="The low-level loop's rate [Hz] ([fleischer2006]: 1 kHz; DFC's both).",
     )
     dhbm_period_s: str = Field(
         "0.01",

@@ -6,7 +6,7 @@ at 90 deg; the goniometers' offsets and signs differ between subjects); the EMG 
 the controller's causal envelope (offset removed, rectified, 2nd-order Butterworth at
 2 Hz), sampled with the angle. The first half of the repetitions calibrates the
 myoprocessor on the knee torque inverse dynamics gives for the measured motion (the
-paper's table method); on the other half the DHBM predicts the angle 20 ms (the paper's
+paper's table method); on the other half the DHBM predicts the angle 20 ms ([fleischer2006]'s
 step) and 100 ms ahead from the current angle and speed and the EMG torque. Baselines in
 the same run: holding the angle, and extrapolating it at constant speed.
 """
@@ -30,7 +30,7 @@ from myodrive.recording import FloatArray
 
 MUSCLES = ("RF", "VM", "BF", "ST")
 RATE_HZ = 50.0  # the goniometer's native rate; one DHBM step = 20 ms = one sample
-HORIZONS = (1, 5)  # samples ahead: the paper's 20 ms, and 100 ms
+HORIZONS = (1, 5)  # samples ahead: [fleischer2006]'s 20 ms, and 100 ms
 
 
 def flexion_rad(angle_deg: FloatArray, fs: float) -> FloatArray:

@@ -1,6 +1,6 @@
-"""Run the orthosis system: the whole run compiled at once (batch), or one 1 kHz tick per
-call with explicit state (streaming, as a real controller would); both call the same
-compiled tick, so they give the same numbers."""
+"""Run the orthosis system (:func:`myodrive.exo.system.knee_system`): the whole run in one
+compiled call (batch), or one 1 kHz tick per call with explicit state (streaming, as a
+real controller would); both run the same composition, so they give the same numbers."""
 
 from __future__ import annotations
 
@@ -10,15 +10,17 @@ from dataclasses import dataclass, field
 import numpy as np
 from pydantic import ValidationError
 
+from myodrive import blocks
+from myodrive.blocks.record import fill
 from myodrive.errors import ParameterError
-from myodrive.exo import kernel, layout
-from myodrive.exo.model import Calibration, initial_state, inputs, muscle_arms, pack
+from myodrive.exo import system as knee
+from myodrive.exo.model import TASKS, Calibration, inputs, muscle_arms, task_geometry
 from myodrive.exo.params import ControlParams, OrthosisParams, WearerParams
+from myodrive.exo.safety import MAX_EVENTS
 from myodrive.recording import FloatArray
 
 FAULT_KINDS = {"force-nan": 0, "force-stale": 1, "angle-nan": 2, "angle-stale": 3}
 SENSORS = ("force", "angle")
-MAX_EVENTS = 8
 MAX_DURATION_S = 600.0  # one run; its record is held in memory (10 min = 60 MB)
 
 
@@ -46,7 +48,8 @@ class Fault:
 
 @dataclass
 class Setup:
-    """Everything a run needs; :meth:`packed` gives the kernel's constants."""
+    """Everything a run needs: :meth:`system` composes it, :meth:`initial_state` and
+    :meth:`outside` give its start and its inputs."""
 
     task: str = "step"
     support: float = 1.0
@@ -67,6 +70,11 @@ class Setup:
             )
         if self.seed < 0:
             raise ParameterError(f"seed must be >= 0, got {self.seed}")
+        if self.task not in TASKS:
+            raise ParameterError(f"unknown task {self.task!r}; known: {sorted(TASKS)}")
+        if self.method not in knee.METHODS:
+            raise ParameterError(f"unknown method {self.method!r}; known: {sorted(knee.METHODS)}")
+        knee.periods(self.control)  # a DHBM period of whole ticks
         try:
             self.control = ControlParams.model_validate(
                 {**self.control.model_dump(), "support": float(self.support)}
@@ -85,11 +93,40 @@ class Setup:
         """Control ticks in the run."""
         return round(self.duration_s * self.control.rate_hz)
 
-    def packed(self) -> FloatArray:
-        """The kernel's constants, with the true parameters as the calibration unless one
-        is given."""
+    def system(self) -> blocks.System:
+        """The composed closed loop of this setup's method and rates."""
+        return knee.knee_system(self.method, self.control)
+
+    def parameters(self) -> dict[str, dict[str, object]]:
+        """Every block's parameters, with the true parameters as the calibration unless
+        one is given."""
         calibration = self.calibration or Calibration.true_of(self.wearer)
-        return pack(self.task, self.wearer, self.orthosis, self.control, calibration, self.method)
+        geo = task_geometry(self.task, self.wearer)
+        return knee.parameters(
+            self.task, geo, self.wearer, self.orthosis, self.control, calibration, muscle_arms()
+        )
+
+    def initial_state(self, system: blocks.System) -> np.ndarray:
+        """The system's state at the start (parameters, states and outputs), one lane."""
+        params = self.parameters()
+        state = system.new_state({name: {"p": params[name]} for name in system.by_name})
+        for name, parts in knee.start_state(system, state, self.orthosis).items():
+            if name in system.by_name:
+                for part, values in parts.items():
+                    fill(system.part(state, name, part), values, f"{name}.{part}")
+        return state
+
+    def outside(self, system: blocks.System) -> np.ndarray:
+        """(1, ticks) records of the run's outside inputs: seeded EMG carriers and noise,
+        the injected faults and the EMG the controller reads instead (NaN: the wearer's)."""
+        carrier, noise = inputs(self.n_ticks, self.control.rate_hz, self.seed)
+        outside = np.zeros((1, self.n_ticks), system.outside_dtype)
+        outside["carrier"][0] = carrier.T
+        outside["electrode_noise"][0] = noise[:3].T
+        outside["sensor_noise"][0] = noise[3:].T
+        outside["faults"][0] = self.fault_flags().T
+        outside["emg_override_mv"][0] = self.emg_override().T
+        return outside
 
     def emg_override(self) -> FloatArray:
         """(3, ticks) EMG [mV] for the controller, NaN = the wearer's own."""
@@ -125,30 +162,29 @@ class Run:
         return self.fields[name]
 
 
-def _events(table: FloatArray, count: int, rate_hz: float) -> list[dict[str, float | str]]:
+def _events(state: np.ndarray, system: blocks.System) -> list[dict[str, float | str]]:
+    monitor = system.part(state, "monitor", "x")[0]
+    table = np.asarray(monitor["events"]).reshape(MAX_EVENTS, 3)
     return [
         {
-            "time_s": float(table[i, 0] / rate_hz),
+            "time_s": float(table[i, 0]),
             "sensor": SENSORS[int(table[i, 1])],
             "kind": "nan" if table[i, 2] == 0 else "stale",
         }
-        for i in range(min(count, MAX_EVENTS))
+        for i in range(min(int(monitor["events_count"]), MAX_EVENTS))
     ]
+
+
+def _fields(record: np.ndarray) -> dict[str, FloatArray]:
+    return {name: np.array(record[name]) for name in record.dtype.names or ()}
 
 
 def simulate(setup: Setup) -> Run:
     """The whole run in one compiled call."""
-    p = setup.packed()
-    arms = muscle_arms()
-    x = initial_state(p, setup.orthosis, arms)
-    carrier, noise = inputs(setup.n_ticks, setup.control.rate_hz, setup.seed)
-    events = np.zeros((MAX_EVENTS, 3))
-    record = kernel.run(
-        x, p, arms, carrier, noise, setup.fault_flags(), setup.emg_override(), events
-    )
-    fields = {name: record[:, i].copy() for i, name in enumerate(layout.FIELDS)}
-    events_list = _events(events, int(x[layout.X_EVENTS]), setup.control.rate_hz)
-    return Run(fields, events_list, setup.method)
+    system = setup.system()
+    state = setup.initial_state(system)
+    record = blocks.simulate(system, state, setup.outside(system))
+    return Run(_fields(record[0]), _events(state, system), setup.method)
 
 
 class Stream:
@@ -156,37 +192,23 @@ class Stream:
 
     def __init__(self, setup: Setup) -> None:
         self.setup = setup
-        self.p = setup.packed()
-        self.arms = muscle_arms()
-        self.x = initial_state(self.p, setup.orthosis, self.arms)
-        self.carrier, self.noise = inputs(setup.n_ticks, setup.control.rate_hz, setup.seed)
-        self.flags = setup.fault_flags()
-        self.emg_in = setup.emg_override()
-        self.event_table = np.zeros((MAX_EVENTS, 3))
-        self.k = 0
-        self._out = np.zeros(layout.N_FIELDS)
+        self.system = setup.system()
+        self._outside = setup.outside(self.system)
+        self._stream = blocks.Stream(self.system, setup.initial_state(self.system))
 
-    def step(self) -> FloatArray:
-        """Advance one tick; returns its recorded fields (N_FIELDS,)."""
-        if self.k >= self.setup.n_ticks:
-            raise ParameterError(f"the run has {self.setup.n_ticks} ticks; all are done")
+    @property
+    def k(self) -> int:
+        """Ticks done."""
+        return self._stream.frame
+
+    def step(self) -> np.void:
+        """Advance one tick; returns its recorded fields (a record: ``row["time_s"]``)."""
         k = self.k
-        kernel.tick(
-            self.x,
-            self.p,
-            self.arms,
-            k,
-            self.carrier[:, k],
-            self.noise[:, k],
-            self.flags[:, k],
-            self.emg_in[:, k],
-            self.event_table,
-            self._out,
-        )
-        self.k += 1
-        return self._out.copy()
+        if k >= self.setup.n_ticks:
+            raise ParameterError(f"the run has {self.setup.n_ticks} ticks; all are done")
+        return self._stream.step(self._outside[:, k : k + 1])[0, 0].copy()
 
     @property
     def events(self) -> list[dict[str, float | str]]:
         """Safety events raised so far."""
-        return _events(self.event_table, int(self.x[layout.X_EVENTS]), self.setup.control.rate_hz)
+        return _events(self._stream.state, self.system)

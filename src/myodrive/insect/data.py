@@ -5,7 +5,7 @@ Slow all times by sqrt(20) (dynamic similarity for a robot 20 times the animal's
 resample it to 559 Hz (exactly a quarter of 2236 Hz, and ten times the angle's rate);
 low-pass the angle (5.59 Hz pass, 8.94 Hz stop); trim both to 7 whole steps (13.5 s at the
 robot's time base) so the data can be played repeatedly without a jump. The filtering is
-offline (zero-phase), as the paper prepared its data before playing it.
+offline (zero-phase), as [rutter-insect] prepared its data before playing it.
 """
 
 from __future__ import annotations
@@ -100,7 +100,7 @@ def quarter_range(angle: Recording) -> Recording:
 
 
 def prepare(emg: Recording, angle: Recording, n_steps: int = N_STEPS) -> InsectData:
-    """Run the paper's preprocessing on animal EMG (2 channels) and angle (1 channel).
+    """Run [rutter-insect]'s preprocessing on animal EMG (2 channels) and angle (1 channel).
 
     Raises
     ------

@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
+from myodrive.citations import cite
 from myodrive.figure import subplots
 from myodrive.insect.data import TICKS_PER_SAMPLE, InsectData
 from myodrive.insect.plant import Evaluation
@@ -73,7 +74,7 @@ def figure_transform(
         axis.grid(alpha=0.3)
         axis.legend(loc="upper right", fontsize=7)
     axes[-1].set_xlabel("robot time [s] (scored playing)")
-    fig.suptitle("EMG transformation (like the seed's Fig. 4)")
+    fig.suptitle(f"EMG transformation (like Fig. 4 of {cite('rutter-insect')})")
     fig.tight_layout()
     fig.savefig(out, dpi=110)
     return out
@@ -140,7 +141,9 @@ def figure_duty(
     for axis in axes:
         axis.grid(alpha=0.3)
     axes[-1].set_xlabel("robot time [s] (scored playing)")
-    fig.suptitle("Depressor inlet duty against EMG and angle (like the seed's Fig. 7)")
+    fig.suptitle(
+        f"Depressor inlet duty against EMG and angle (like Fig. 7 of {cite('rutter-insect')})"
+    )
     fig.tight_layout()
     fig.savefig(out, dpi=110)
     return out

@@ -69,8 +69,8 @@ class RobotParams(BaseModel):
             "Effective sonic conductance C of inlet valve and hose [m^3/(s Pa)], "
             "0.2 dm^3/(s bar), about 50 l/min standard flow: a fast 3/2 solenoid valve "
             "(~100 l/min alone) throttled by its hose and fittings (assumed). Flow-limited on "
-            "purpose: the seed (§IV) names the valves' and hoses' flow as what kept the robot "
-            "from the animal's full range."
+            "purpose: [rutter-insect] (§IV) names the valves' and hoses' flow as what kept "
+            "the robot from the animal's full range."
         ),
     )
     exhaust_conductance: float = Field(
@@ -92,7 +92,7 @@ class RobotParams(BaseModel):
         ge=0,
         description=(
             "Pull-in delay [ms]: the command must last this long before the valve opens; a "
-            "few ms, consistent with the seed's valves being useful up to ~100 Hz PWM."
+            "few ms, consistent with [rutter-insect]'s valves being useful up to ~100 Hz PWM."
         ),
     )
     valve_close_delay_ms: float = Field(4.0, ge=0, description="Drop-out delay [ms] (same reason).")
@@ -164,7 +164,7 @@ class RobotParams(BaseModel):
         ),
     )
     stop_min_deg: float = Field(
-        35.0, description="Hard stop [deg] (the seed: robot range 35-100 deg)."
+        35.0, description="Hard stop [deg] ([rutter-insect]: robot range 35-100 deg)."
     )
     stop_max_deg: float = Field(100.0, description="Hard stop [deg].")
     initial_angle_deg: float = Field(60.0, description="Angle at the start of an evaluation [deg].")

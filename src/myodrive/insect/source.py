@@ -15,7 +15,7 @@ Rules, in order:
   ``"lev_uV"``): EMG in V, mV or uV is converted to mV, the angle in deg or rad to deg;
   a channel without a unit, or in a unit of another quantity, is refused.
 - The angle is resampled to the animal's video rate (250 Hz) when recorded at another
-  rate; the EMG must be fast enough for the paper's 224/279.5 Hz low-pass after slowing
+  rate; the EMG must be fast enough for [rutter-insect]'s 224/279.5 Hz low-pass after slowing
   by sqrt(20) (at least 2.5 kHz).
 """
 
@@ -144,7 +144,7 @@ def load_animal(
         A channel without a unit or in the wrong quantity; the two EMG channels at
         different rates or starts.
     ParameterError
-        EMG sampled too slowly for the paper's preprocessing.
+        EMG sampled too slowly for [rutter-insect]'s preprocessing.
     """
     labels = matcher(aliases)
     source = str(emg_file)
@@ -159,7 +159,7 @@ def load_animal(
         raise FileFormatError(source, "the levator and depressor differ in length")
     if lev.fs < MIN_EMG_RATE_HZ:
         raise ParameterError(
-            f"{source}: EMG at {lev.fs:g} Hz; the paper's preprocessing (slowed by sqrt(20), "
+            f"{source}: EMG at {lev.fs:g} Hz; [rutter-insect]'s preprocessing (slowed by sqrt(20), "
             f"low-passed 224/279.5 Hz) needs at least {MIN_EMG_RATE_HZ:.0f} Hz"
         )
     emg = Recording(

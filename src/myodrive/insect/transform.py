@@ -1,6 +1,6 @@
-"""The EMG-to-valve transforms (the seed, §II.C and §IV) and their parameter spaces.
+"""The EMG-to-valve transforms ([rutter-insect], §II.C and §IV) and their parameter spaces.
 
-``standard`` (the paper's): per muscle an input gain (EMG -> "input pressure"), a one-way
+``standard`` ([rutter-insect]'s): per muscle an input gain (EMG -> "input pressure"), a one-way
 pressure controller gain (inlet duty = clip(K_c (p_in - p_act), 0, 1), updated at 559 Hz),
 and a constant exhaust leak rate (the exhaust valve's fixed PWM duty): 6 parameters.
 
@@ -110,7 +110,7 @@ class ParameterSpace:
 
     @property
     def initial(self) -> FloatArray:
-        """Hand-chosen start point (a relatively large motion, as in the seed §II.E)."""
+        """Hand-chosen start point (a relatively large motion, as in [rutter-insect] §II.E)."""
         return np.array([p.initial for p in self.parameters])
 
     def check(self, vectors: FloatArray | Sequence[float]) -> FloatArray:

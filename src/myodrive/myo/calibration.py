@@ -1,4 +1,4 @@
-"""The paper's calibration of the myoprocessor ("EMG parameter calibration").
+"""[fleischer2006]'s calibration of the myoprocessor ("EMG parameter calibration").
 
 Each muscle has a table; a sample is stored in entry ``floor(K x_n)`` of muscle n's table,
 x_n = s_n / s_n,max its activation, and the entry keeps all muscles' activations and the
@@ -7,7 +7,7 @@ levels are thus represented without long plateaus outweighing brief strong contr
 A_n and f_n,max are found by bounded least squares (scipy's trust-region reflective) of the
 sum of squared differences between EMG-derived and measured torque over all entries;
 any subset of parameters can be held fixed (sub-space search), and a muscle can be left out
-of the fit with fixed values, as the paper does with vastus lateralis.
+of the fit with fixed values, as [fleischer2006] does with vastus lateralis.
 """
 
 from __future__ import annotations

@@ -188,7 +188,7 @@ def reference_values(
 ) -> list[float]:
     """Per-channel reference [channel unit] from a reference contraction (its envelope).
 
-    ``"max"`` is the paper's s_max; ``"percentile"`` is robust to a single artefact.
+    ``"max"`` is [fleischer2006]'s s_max; ``"percentile"`` is robust to a single artefact.
     """
     if not 0 < percentile <= 100 or not math.isfinite(percentile):
         raise ParameterError(f"percentile must lie in (0, 100], got {percentile}")

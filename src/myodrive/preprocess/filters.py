@@ -132,7 +132,7 @@ class LowpassSpec(Step):
     allowed passband ripple and required stopband attenuation [dB].
 
     The insect paper's EMG filter is ``pass_hz = 224, stop_hz = 279.5`` at 2236 Hz, its
-    angle filter ``pass_hz = 5.59, stop_hz = 8.94`` at 55.9 Hz; the paper states no ripple
+    angle filter ``pass_hz = 5.59, stop_hz = 8.94`` at 55.9 Hz; [rutter-insect] states no ripple
     or attenuation, so the defaults are 1 dB and 40 dB.
     """
 

@@ -1,0 +1,67 @@
+"""Runners of a composed system: the batch runner (every frame of every lane in one
+compiled call) and the streaming runner (one frame per call, as a controller would run);
+both call the same generated ``advance`` (:mod:`myodrive.blocks.codegen`), so they give the
+same numbers bit for bit."""
+
+from __future__ import annotations
+
+from types import ModuleType
+
+import numpy as np
+
+from myodrive.blocks import codegen
+from myodrive.blocks.system import System
+from myodrive.errors import ParameterError
+
+
+def compile_system(system: System) -> ModuleType:
+    """The system's generated, compiled module (its ``advance``)."""
+    return codegen.load(system)
+
+
+def _check(system: System, state: np.ndarray, outside: np.ndarray) -> None:
+    same = state.dtype is system.state_dtype and outside.dtype is system.outside_dtype
+    if same and state.ndim == 1 and outside.ndim == 2 and outside.shape[0] == state.shape[0]:
+        return  # the common case, checked cheaply (the streaming runner's every call)
+    if state.dtype != system.state_dtype or state.ndim != 1:
+        raise ParameterError(f"{system.name}: state must come from System.new_state")
+    if outside.dtype != system.outside_dtype or outside.ndim != 2:
+        raise ParameterError(f"{system.name}: outside inputs must be (lanes, frames) records")
+    if outside.shape[0] != state.shape[0]:
+        raise ParameterError(
+            f"{system.name}: {state.shape[0]} lanes of state, {outside.shape[0]} of inputs"
+        )
+
+
+def simulate(system: System, state: np.ndarray, outside: np.ndarray) -> np.ndarray:
+    """Run every frame of ``outside`` (lanes, frames) from ``state`` (lanes,), which it
+    advances in place; returns the recorded fields (lanes, frames)."""
+    _check(system, state, outside)
+    module = compile_system(system)
+    frames = outside.shape[1]
+    record = np.zeros(outside.shape, system.record_dtype)
+    per_frame = system.schedule.ratio("frame")
+    module.advance(state, np.ascontiguousarray(outside), record, 0, frames * per_frame, 0)
+    return record
+
+
+class Stream:
+    """One frame per :meth:`step`: the streaming runner, state explicit and kept here."""
+
+    def __init__(self, system: System, state: np.ndarray) -> None:
+        self.system = system
+        self.state = state
+        self._advance = compile_system(system).advance
+        self._per_frame = system.schedule.ratio("frame")
+        self._record = np.zeros((state.shape[0], 1), system.record_dtype)
+        self.frame = 0
+
+    def step(self, outside: np.ndarray) -> np.ndarray:
+        """Advance one frame on ``outside``, (lanes, 1) records of this frame's inputs (a
+        view of a longer array is fine); returns the frame's recorded fields (lanes, 1),
+        valid until the next call."""
+        _check(self.system, self.state, outside)
+        start = self.frame * self._per_frame
+        self._advance(self.state, outside, self._record, start, start + self._per_frame, self.frame)
+        self.frame += 1
+        return self._record

@@ -1,0 +1,329 @@
+"""The knee orthosis system as a composition of blocks: the wearer (neuromotor model,
+muscles, limb), the orthosis's hardware (drive, sensors) and the controller (monitor,
+myoprocessor, speed estimate, support law, DFC or DHBM with its position loop, guard);
+their parameters and start state from the typed settings (:mod:`myodrive.exo.params`)."""
+
+from __future__ import annotations
+
+import math
+from fractions import Fraction
+from typing import Any
+
+import numpy as np
+from scipy import signal
+
+from myodrive.blocks import System
+from myodrive.errors import ParameterError
+from myodrive.exo import control, hardware, laws, safety, wearer
+from myodrive.exo.params import ControlParams, OrthosisParams, WearerParams
+from myodrive.recording import FloatArray
+
+METHODS = ("dfc", "dhbm")
+OUTSIDE = {
+    "carrier": ("unit-variance EMG carriers of RF, VL, ST [1]", 3),
+    "electrode_noise": ("unit normals of the electrodes' noise [1]", 3),
+    "sensor_noise": ("unit normals of the load cell's and Hall sensor's noise [1]", 2),
+    "faults": ("injected faults: force NaN, force stale, angle NaN, angle stale [flag]", 4),
+    "emg_override_mv": ("EMG the controller reads instead where finite [mV]", 3),
+}
+_LINKS = {
+    "wearer.theta_rad": "limb.theta_rad",
+    "wearer.omega_rad_s": "limb.omega_rad_s",
+    "wearer.perceived_nm": "muscles.perceived_nm",
+    "wearer.carrier": "in.carrier",
+    "wearer.noise": "in.electrode_noise",
+    "sensors.theta_rad": "limb.theta_rad",
+    "sensors.omega_rad_s": "limb.omega_rad_s",
+    "sensors.position_m": "drive.position_m",
+    "sensors.speed_m_s": "drive.speed_m_s",
+    "sensors.noise": "in.sensor_noise",
+    "sensors.faults": "in.faults",
+    "monitor.force_n": "sensors.force_n",
+    "monitor.force_count": "sensors.force_count",
+    "monitor.angle_deg": "sensors.angle_deg",
+    "monitor.angle_count": "sensors.angle_count",
+    "monitor.encoder_m": "sensors.encoder_m",
+    "monitor.speed_rad_s": "estimator.speed_rad_s",
+    "myoprocessor.emg_mv": "wearer.emg_mv",
+    "myoprocessor.emg_override_mv": "in.emg_override_mv",
+    "myoprocessor.angle_deg": "monitor.angle_deg",
+    "estimator.angle_deg": "monitor.angle_deg",
+    "support.torque_nm": "myoprocessor.torque_nm",
+    "support.share": "monitor.share",
+    "support.angle_deg": "monitor.angle_deg",
+    "support.force_n": "monitor.force_n",
+    "dfc.support_torque_nm": "support.support_torque_nm",
+    "dfc.actuator_measured_nm": "support.actuator_measured_nm",
+    "dfc.moment_arm_m": "support.moment_arm_m",
+    "dfc.speed_rad_s": "estimator.speed_rad_s",
+    "dhbm.torque_nm": "myoprocessor.torque_nm",
+    "dhbm.actuator_measured_nm": "support.actuator_measured_nm",
+    "dhbm.support": "support.support",
+    "dhbm.angle_deg": "monitor.angle_deg",
+    "dhbm.speed_rad_s": "estimator.speed_rad_s",
+    "dhbm.accel_rad_s2": "estimator.accel_rad_s2",
+    "position.target_rad": "dhbm.target_rad",
+    "position.encoder_m": "sensors.encoder_m",
+    "guard.safe_speed_m_s": "monitor.safe_speed_m_s",
+    "guard.fault": "monitor.fault",
+    "guard.force_n": "monitor.force_n",
+    "drive.theta_rad": "limb.theta_rad",
+    "drive.omega_rad_s": "limb.omega_rad_s",
+    "drive.speed_command_m_s": "guard.speed_command_m_s",
+    "drive.clutch_released": "monitor.released",
+    "muscles.excitation": "wearer.excitation",
+    "muscles.theta_rad": "limb.theta_rad",
+    "muscles.actuator_torque_nm": "drive.actuator_torque_nm",
+    "limb.muscle_torque_nm": "muscles.muscle_torque_nm",
+    "limb.actuator_torque_nm": "drive.actuator_torque_nm",
+    "limb.floor_share": "wearer.floor_share",
+}
+RECORDED = {
+    "knee_flexion_deg": "degrees(limb.theta_rad)",
+    "knee_measured_deg": "monitor.angle_deg",
+    "intended_flexion_deg": "degrees(wearer.intended_rad)",
+    "emg_torque_nm": "myoprocessor.torque_nm",
+    "muscle_torque_nm": "muscles.muscle_torque_nm",
+    "actuator_torque_nm": "drive.actuator_torque_nm",
+    "actuator_measured_nm": "support.actuator_measured_nm",
+    "support_torque_nm": "support.support_torque_nm",
+    "support": "support.support",
+    "actuator_force_n": "drive.tension_n",
+    "motor_speed_m_per_s": "drive.speed_m_s",
+    "step_reaction_n": "limb.reaction_n",
+    **{
+        f"envelope_{m}_mv": f"myoprocessor.envelope_mv[{n}]"
+        for n, m in enumerate(("rf", "vl", "st"))
+    },
+    **{f"excitation_{m}": f"wearer.excitation[{n}]" for n, m in enumerate(("rf", "vl", "st"))},
+    "fault": "monitor.fault",
+    "clutch_released": "monitor.released",
+    # what the controller read and commanded (to replay it without the plant)
+    **{f"emg_{m}_mv": f"wearer.emg_mv[{n}]" for n, m in enumerate(("rf", "vl", "st"))},
+    "load_cell_n": "sensors.force_n",
+    "hall_deg": "sensors.angle_deg",
+    "encoder_m": "sensors.encoder_m",
+    "command_m_per_s": "guard.speed_command_m_s",
+}
+CONTROLLER = ("monitor", "myoprocessor", "estimator", "support", "dfc", "dhbm", "position", "guard")
+
+
+def periods(control_params: ControlParams) -> tuple[Fraction, Fraction, Fraction]:
+    """(control, physics, DHBM) periods [s], exact; the DHBM's a whole number of ticks."""
+    tick = 1 / Fraction(control_params.rate_hz)
+    high = Fraction(control_params.dhbm_period_s)
+    if (high / tick).denominator != 1:
+        raise ParameterError(f"the DHBM period {control_params.dhbm_period_s} s is not whole ticks")
+    return tick, tick / control_params.substeps, high
+
+
+def knee_system(method: str, control_params: ControlParams) -> System:
+    """The closed loop of wearer, orthosis and controller (``dfc`` or ``dhbm``)."""
+    if method not in METHODS:
+        raise ParameterError(f"unknown method {method!r}; known: {sorted(METHODS)}")
+    tick, physics, high = periods(control_params)
+    controller = [control.DFC.renamed("dfc", tick)]
+    command = "dfc.speed_command_m_s"
+    if method == "dhbm":
+        controller = [
+            control.DHBM.renamed("dhbm", high),
+            control.POSITION.renamed("position", tick),
+        ]
+        command = "position.speed_command_m_s"
+    blocks = [
+        wearer.NEUROMOTOR.renamed("wearer", tick),
+        hardware.SENSORS.renamed("sensors", tick),
+        safety.MONITOR.renamed("monitor", tick),
+        control.MYOPROCESSOR.renamed("myoprocessor", tick),
+        control.ESTIMATOR.renamed("estimator", tick),
+        control.SUPPORT.renamed("support", tick),
+        *controller,
+        safety.GUARD.renamed("guard", tick),
+        hardware.DRIVE.renamed("drive", physics),
+        wearer.MUSCLES.renamed("muscles", physics),
+        wearer.LIMB.renamed("limb", physics),
+    ]
+    names = {b.name for b in blocks}
+    links = {k: v for k, v in _LINKS.items() if k.split(".")[0] in names}
+    links["guard.speed_command_m_s"] = command
+    recorded = dict(RECORDED)
+    if method == "dhbm":
+        recorded["target_flexion_deg"] = "degrees(dhbm.target_rad)"
+    return System(f"knee-{method}", tuple(blocks), links, OUTSIDE, tick, recorded)
+
+
+def _body(task: str, geo: dict[str, float], person: WearerParams) -> dict[str, float]:
+    return {
+        "task": laws.TASK_STEP if task == "step" else laws.TASK_EXTENSION,
+        "mass_kg": geo["mass"],
+        "inertia_kgm2": geo["inertia"],
+        "com_m": geo["com"],
+        "shank_m": geo["shank"],
+        "thigh_m": geo["thigh"],
+        "damping_nms": person.knee_damping_nms,
+        "knee_share": person.knee_share,
+    }
+
+
+def _muscles(curvature: Any, f_max: Any, s_max: Any, arms: FloatArray) -> dict[str, Any]:
+    return {"curvature": curvature, "f_max_n": f_max, "s_max_mv": s_max, "arms_m": arms.ravel()}
+
+
+def parameters(
+    task: str,
+    geo: dict[str, float],
+    person: WearerParams,
+    orthosis: OrthosisParams,
+    control_params: ControlParams,
+    calibration: Any,
+    arms: FloatArray,
+) -> dict[str, dict[str, Any]]:
+    """Every block's parameters (block -> field -> value) from the typed settings: the
+    task's segment geometry ``geo`` (:func:`myodrive.exo.model.task_geometry`), the
+    controller's ``calibration`` (A, f_max_n, s_max_mv per muscle) and the muscles' moment
+    arms (3, 501) [m]."""
+    body = _body(task, geo, person)
+    mount = {
+        "thigh_mount_m": orthosis.thigh_mount_m,
+        "shank_mount_m": orthosis.shank_mount_m,
+        "mount_offset_m": orthosis.mount_offset_m,
+    }
+    straps = {
+        **mount,
+        "strap_stiffness": orthosis.strap_stiffness_n_per_m,
+        "strap_damping": orthosis.strap_damping_ns_per_m,
+    }
+    rate = control_params.rate_hz
+    dt = 1.0 / (rate * control_params.substeps)
+    stops = {"knee_min_deg": orthosis.knee_min_deg, "knee_max_deg": orthosis.knee_max_deg}
+    true_law = _muscles(person.true_curvature, person.true_f_max_n, person.s_max_mv, arms)
+    sos = signal.butter(2, 2.0, btype="low", fs=rate, output="sos")[0]
+    return {
+        "wearer": {
+            **body,
+            **true_law,
+            "onset_s": person.onset_s,
+            "motion_s": person.motion_s,
+            "start_rad": geo["start"],
+            "end_rad": geo["end"],
+            "trailing_support": person.trailing_support if task == "step" else 0.0,
+            "push_off_s": person.push_off_s,
+            "feedback_stiffness": person.feedback_stiffness_nm_per_rad,
+            "feedback_damping": person.feedback_damping_nms,
+            "adaptation": person.adaptation,
+            "share_rf": person.extension_share[0],
+            "share_vl": person.extension_share[1],
+            "co_contraction": person.co_contraction,
+            "emg_noise_mv": person.emg_noise_mv,
+        },
+        "sensors": {
+            **straps,
+            "force_range_n": orthosis.force_range_n,
+            "force_noise_n": orthosis.force_noise_n,
+            "angle_span_deg": orthosis.angle_range_deg,
+            "angle_noise_deg": orthosis.angle_noise_deg,
+            "encoder_step_m": orthosis.encoder_step_m,
+        },
+        "monitor": {
+            **mount,
+            "strap_stiffness": orthosis.strap_stiffness_n_per_m,
+            "stale_s": control_params.stale_s,
+            "fault_ramp_s": control_params.fault_ramp_s,
+            "torque_loop_s": control_params.torque_loop_s,
+            "speed_filter_s": control_params.speed_filter_s,
+            "rate_hz": rate,
+        },
+        "myoprocessor": {
+            **_muscles(calibration.A, calibration.f_max_n, calibration.s_max_mv, arms),
+            "sos": (sos[0], sos[1], sos[2], sos[4], sos[5]),
+        },
+        "estimator": {"speed_filter_s": control_params.speed_filter_s, "rate_hz": rate},
+        "support": {**mount, **stops, "support": control_params.support},
+        "dfc": {
+            "strap_stiffness": orthosis.strap_stiffness_n_per_m,
+            "torque_loop_s": control_params.torque_loop_s,
+        },
+        "dhbm": {
+            **body,
+            **stops,
+            "horizon_s": control_params.dhbm_horizon_s,
+            "attached": 1.0 if control_params.dhbm_attached else 0.0,
+        },
+        "position": {
+            **mount,
+            "gain_p": control_params.position_pid[0],
+            "gain_i": control_params.position_pid[1],
+            "gain_d": control_params.position_pid[2],
+            "speed_limit_m_per_s": orthosis.speed_limit_m_per_s,
+            "rate_hz": rate,
+        },
+        "guard": {
+            "force_limit_n": orthosis.force_limit_n,
+            "speed_limit_m_per_s": orthosis.speed_limit_m_per_s,
+        },
+        "drive": {
+            **straps,
+            "force_limit_n": orthosis.force_limit_n,
+            "clutch_drag_n": orthosis.clutch_drag_n,
+            "motor_lag_s": orthosis.motor_lag_s,
+            "dt_s": dt,
+        },
+        "muscles": {
+            **true_law,
+            "activation_s": person.activation_s,
+            "perception_s": person.perception_s,
+            "dt_s": dt,
+        },
+        "limb": {**body, **stops, "dt_s": dt},
+    }
+
+
+def start_state(system: System, state: np.ndarray, orthosis: OrthosisParams) -> dict[str, Any]:
+    """States and outputs at the start, from the parameters already in ``state`` (lane
+    0): standing still at the task's start angle, adapted to the support. The wearer's
+    muscles hold tau / (1 + a S) of the holding torque tau and the actuator, preloaded,
+    the rest S times that (a = the wearer's adaptation, S = support; what they perceive is
+    what the actuator gives); activations and envelope filters settled at these levels."""
+    person = system.part(state, "wearer", "p")[0]
+    support = float(system.part(state, "support", "p")[0]["support"])
+    theta = float(person["start_rad"])
+    share = laws.floor_share(
+        person["trailing_support"], person["onset_s"], person["push_off_s"], 0.0
+    )
+    hold = laws.task_terms(system.part(state, "limb", "p")[0], theta, 0.0, share)[2]
+    muscles = hold / (1.0 + person["adaptation"] * support)
+    assist = support * muscles
+    tension = assist / orthosis.moment_arm_m(theta)
+    position = orthosis.length_m(theta) - tension / orthosis.strap_stiffness_n_per_m
+    shares = (person["share_rf"] * muscles, person["share_vl"] * muscles, 0.0)
+    b0, _, b2, _, a2 = system.part(state, "myoprocessor", "p")[0]["sos"]
+    activation, filters = np.zeros(3), np.zeros(6)
+    for n in range(3):
+        a, f_max, s_max = person["curvature"][n], person["f_max_n"][n], person["s_max_mv"][n]
+        arm = max(abs(laws.muscle_arm(person["arms_m"], theta, n)), 1e-3)
+        excitation = laws.inverse_force(shares[n] / arm, a, f_max)
+        activation[n] = min(max(excitation, person["co_contraction"]), 1.0)
+        level = activation[n] * s_max  # the rectified EMG's mean [mV]
+        # transposed direct form II at steady state under a constant input
+        filters[2 * n], filters[2 * n + 1] = level * (1.0 - b0), level * (b2 - a2)
+    angle = math.degrees(theta)
+    return {
+        "limb": {"x": {"theta_rad": theta}, "y": {"theta_rad": theta}},
+        "muscles": {
+            "x": {"activation": activation, "perceived_nm": assist},
+            "y": {"perceived_nm": assist},
+        },
+        "drive": {"x": {"position_m": position}, "y": {"position_m": position}},
+        "monitor": {
+            "x": {
+                "angle_deg": angle,
+                "force_n": tension,
+                "force_ok_prev": 1.0,
+                "angle_ok_prev": 1.0,
+            },
+            "y": {"angle_deg": angle, "force_n": tension, "share": 1.0},
+        },
+        "estimator": {"x": {"angle_prev_deg": angle}},
+        "dhbm": {"y": {"target_rad": theta}},
+        "myoprocessor": {"x": {"filter": filters}},
+    }

@@ -1,0 +1,181 @@
+"""The simulated wearer as blocks: the neuromotor model that turns an intended motion into
+muscle excitations and sampled EMG (1 kHz), the muscles' activation, force and the
+perception of the orthosis's assistance, and the leg's mechanics with the orthosis's
+stops (both at the physics rate, 5 kHz).
+
+Knee angle: flexion [rad], 0 = straight; torques: extension positive [N m]."""
+
+from __future__ import annotations
+
+import math
+
+import numba
+
+from myodrive.adc import quantise
+from myodrive.blocks import Block
+from myodrive.exo.laws import (
+    BODY,
+    MUSCLE_LAW,
+    floor_share,
+    inverse_force,
+    min_jerk,
+    muscle_arm,
+    muscle_torque,
+    task_terms,
+)
+
+EMG_STEP_MV = 10.0 / 4096  # 12-bit ADC over +-5 V after the electrodes' x1000 gain
+
+NEUROMOTOR_PARAMS = {
+    **BODY,
+    **MUSCLE_LAW,
+    "onset_s": "quiet time before the motion [s]",
+    "motion_s": "duration of the intended (minimum-jerk) motion [s]",
+    "start_rad": "flexion at the start of the motion [rad]",
+    "end_rad": "flexion at its end [rad]",
+    "trailing_support": "share of the weight on the trailing leg at the start (step) [1]",
+    "push_off_s": "time over which the trailing leg's support fades [s]",
+    "feedback_stiffness": "CNS feedback on the angle error [N m/rad]",
+    "feedback_damping": "CNS feedback on the speed error [N m s/rad]",
+    "adaptation": "share of the perceived assistance the drive drops by [1]",
+    "share_rf": "share of extension torque given to RF [1]",
+    "share_vl": "share of extension torque given to VL [1]",
+    "co_contraction": "least excitation of every muscle [fraction of s_max]",
+    "emg_noise_mv": "electrode noise s.d. [mV]",
+}
+
+
+@numba.njit(cache=True, error_model="numpy")
+def neuromotor_tick(t, x, u, p, y):
+    """The wearer's neuromotor model at time t [s]: the intended motion, the torque an
+    internal model of the unassisted task asks for, feedback on the error, less the
+    assistance once perceived; shared among the muscles (never below the co-contraction
+    baseline), inverted through the true EMG-to-force curves into excitations, and sampled
+    as EMG (a Gaussian carrier whose rectified mean is the excitation x s_max, electrode
+    noise, the 12-bit ADC) [mV]."""
+    theta, omega = u.theta_rad, u.omega_rad_s
+    want, want_v, want_a = min_jerk(t, p.onset_s, p.motion_s, p.start_rad, p.end_rad)
+    share = floor_share(p.trailing_support, p.onset_s, p.push_off_s, t)
+    inertia, bias, gravity, _ = task_terms(p, want, want_v, share)
+    need = gravity - p.damping_nms * want_v - inertia * want_a - bias
+    drive = need + p.feedback_stiffness * (theta - want) + p.feedback_damping * (omega - want_v)
+    drive -= p.adaptation * u.perceived_nm
+    extend = max(drive, 0.0)
+    torques = (p.share_rf * extend, p.share_vl * extend, max(-drive, 0.0))
+    for n in range(3):
+        arm = abs(muscle_arm(p.arms_m, theta, n))
+        e = inverse_force(torques[n] / max(arm, 1e-3), p.curvature[n], p.f_max_n[n])
+        y.excitation[n] = min(max(e, p.co_contraction), 1.0)  # co-contraction: the least drive
+        noise = u.noise[n] * p.emg_noise_mv
+        raw = p.s_max_mv[n] * y.excitation[n] * u.carrier[n] * math.sqrt(math.pi / 2) + noise
+        y.emg_mv[n] = quantise(raw, EMG_STEP_MV, -5.0, 5.0)
+    y.intended_rad = want
+    y.floor_share = share
+
+
+NEUROMOTOR = Block(
+    name="wearer",
+    tick=neuromotor_tick,
+    period_s="0.001",
+    params=NEUROMOTOR_PARAMS,
+    state={},
+    inputs={
+        "theta_rad": "knee flexion [rad]",
+        "omega_rad_s": "knee speed [rad/s]",
+        "perceived_nm": "assistance the wearer perceives [N m]",
+        "carrier": ("unit-variance EMG carriers, 20-450 Hz [1]", 3),
+        "noise": ("unit normals of the three electrodes' noise [1]", 3),
+    },
+    outputs={
+        "emg_mv": ("EMG of RF, VL, ST at the ADC [mV]", 3),
+        "excitation": ("excitation of RF, VL, ST [fraction of s_max]", 3),
+        "intended_rad": "the intended flexion [rad]",
+        "floor_share": "share of the weight on the trailing leg [1]",
+    },
+    side="plant",
+    summary="intended motion -> excitations and EMG",
+)
+
+
+@numba.njit(cache=True, error_model="numpy")
+def muscles_tick(t, x, u, p, y):
+    """One physics step of dt [s]: first-order activation dynamics (explicit Euler), the
+    muscles' knee torque through the true EMG-to-force curves, and the wearer's perception
+    of the actuator's torque (first order, ``perception_s``)."""
+    for n in range(3):
+        x.activation[n] += p.dt_s * (u.excitation[n] - x.activation[n]) / p.activation_s
+    a, s_max = x.activation, p.s_max_mv
+    levels = (a[0] * s_max[0], a[1] * s_max[1], a[2] * s_max[2])
+    y.muscle_torque_nm = muscle_torque(p, p.arms_m, u.theta_rad, levels)
+    x.perceived_nm += p.dt_s * (u.actuator_torque_nm - x.perceived_nm) / p.perception_s
+    y.perceived_nm = x.perceived_nm
+
+
+MUSCLES = Block(
+    name="muscles",
+    tick=muscles_tick,
+    period_s="0.0002",
+    params={
+        **MUSCLE_LAW,
+        "activation_s": "excitation-to-activation time constant [s]",
+        "perception_s": "time constant of becoming aware of the assistance [s]",
+        "dt_s": "physics step [s]",
+    },
+    state={
+        "activation": ("activation of RF, VL, ST [fraction of s_max]", 3),
+        "perceived_nm": "assistance perceived [N m]",
+    },
+    inputs={
+        "excitation": ("excitation of RF, VL, ST [fraction of s_max]", 3),
+        "theta_rad": "knee flexion [rad]",
+        "actuator_torque_nm": "the orthosis's torque on the knee [N m]",
+    },
+    outputs={"muscle_torque_nm": "the muscles' knee torque [N m]", "perceived_nm": "[N m]"},
+    side="plant",
+    summary="activation, force, perception",
+)
+
+
+@numba.njit(cache=True, error_model="numpy")
+def limb_tick(t, x, u, p, y):
+    """One physics step of dt [s] of the knee (semi-implicit Euler) under the muscles' and
+    the actuator's torques, with the orthosis's stops."""
+    theta, omega = x.theta_rad, x.omega_rad_s
+    inertia, bias, gravity, weight = task_terms(p, theta, omega, u.floor_share)
+    tau = u.muscle_torque_nm + u.actuator_torque_nm
+    accel = (gravity - bias - tau - p.damping_nms * omega) / inertia
+    omega += p.dt_s * accel
+    theta += p.dt_s * omega
+    th_min, th_max = math.radians(p.knee_min_deg), math.radians(p.knee_max_deg)
+    if theta <= th_min:
+        theta, omega = th_min, max(omega, 0.0)
+    if theta >= th_max:
+        theta, omega = th_max, min(omega, 0.0)
+    x.theta_rad, x.omega_rad_s = theta, omega
+    y.theta_rad, y.omega_rad_s, y.reaction_n = theta, omega, weight
+
+
+LIMB = Block(
+    name="limb",
+    tick=limb_tick,
+    period_s="0.0002",
+    params={
+        **BODY,
+        "knee_min_deg": "the orthosis's stop at extension [deg]",
+        "knee_max_deg": "the orthosis's stop in flexion [deg]",
+        "dt_s": "physics step [s]",
+    },
+    state={"theta_rad": "knee flexion [rad]", "omega_rad_s": "knee speed [rad/s]"},
+    inputs={
+        "muscle_torque_nm": "the muscles' knee torque [N m]",
+        "actuator_torque_nm": "the orthosis's torque [N m]",
+        "floor_share": "share of the weight on the trailing leg [1]",
+    },
+    outputs={
+        "theta_rad": "knee flexion [rad]",
+        "omega_rad_s": "knee speed [rad/s]",
+        "reaction_n": "the step's reaction force [N]",
+    },
+    side="plant",
+    summary="knee mechanics and stops",
+)
