@@ -14,6 +14,7 @@ from myodrive.exo import laws
 from myodrive.exo.experiment import run_experiment
 from myodrive.exo.params import ControlParams, OrthosisParams, WearerParams
 from myodrive.exo.runner import Fault, Setup, Stream, simulate
+from myodrive.myo.force import force, inverse_force
 
 
 def _part(setup: Setup, block: str, part: str = "p"):
@@ -35,9 +36,9 @@ def test_minimum_jerk_reaches_its_end_at_rest_with_its_closed_form_peak_speed():
 @pytest.mark.parametrize("a", [-3.0, -1e-8, 0.0, 2.0])
 def test_inverse_force_inverts_the_emg_to_force_curve(a):
     for x in np.linspace(0.0, 1.0, 11):
-        f = laws.force(0.5 * x, 0.5, a, 1200.0)
-        assert laws.inverse_force(f, a, 1200.0) == pytest.approx(x, abs=1e-9)
-    assert laws.force(0.5, 0.5, a, 1200.0) == pytest.approx(1200.0)
+        f = force(0.5 * x, 0.5, a, 1200.0)
+        assert inverse_force(f, a, 1200.0) == pytest.approx(x, abs=1e-9)
+    assert force(0.5, 0.5, a, 1200.0) == pytest.approx(1200.0)
 
 
 def test_actuator_moment_arm_is_the_length_derivative_and_never_vanishes():
@@ -97,9 +98,9 @@ def test_streaming_runner_equals_the_batch_run():
     batch = simulate(setup)
     stream = Stream(setup)
     rows = np.array([stream.step() for _ in range(setup.n_ticks)])
-    assert set(rows.dtype.names) == set(batch.fields)
-    for name in batch.fields:
-        np.testing.assert_array_equal(rows[name], batch[name], err_msg=name)
+    assert set(stream.fields) == set(batch.fields)
+    for i, name in enumerate(stream.fields):
+        np.testing.assert_array_equal(rows[:, i], batch[name], err_msg=name)
     assert stream.events == batch.events
     with pytest.raises(ParameterError):
         stream.step()
@@ -425,5 +426,5 @@ def test_the_compiled_force_curve_is_the_myoprocessors(a):
 
     s = np.linspace(0.0, 0.7, 15)
     expected = emg_to_force(s, 0.7, a, 1500.0)
-    got = [laws.force(v, 0.7, a, 1500.0) for v in s]
+    got = [force(v, 0.7, a, 1500.0) for v in s]
     np.testing.assert_allclose(got, expected, rtol=1e-6, atol=1e-9)

@@ -1,7 +1,8 @@
 """A system's compiled composition, generated as Python source and compiled by numba.
 
-The generated ``advance(S, E, R, start, stop, frame0)`` runs base ticks ``start`` to
-``stop - 1`` of every lane: at each, every block whose period is due copies its inputs
+The generated ``advance(S, E, R, start, stop, e0, r0)`` runs base ticks ``start`` to
+``stop - 1`` of every lane (frame f reads outside inputs ``E[lane, f - e0]`` and records
+into ``R[lane, f - r0]``): at each, every block whose period is due copies its inputs
 from the ports they are connected to and ticks, in the system's order; at the end of each
 frame the recorded fields are written. Block periods and the frame are compile-time
 constants. The source goes to a file named by its hash in the numba cache's folder, so
@@ -25,6 +26,7 @@ from myodrive.blocks.system import OUTSIDE, Port, System
 from myodrive.errors import ParameterError
 
 _LOADED: dict[str, ModuleType] = {}
+UNROLL = 8  # vector inputs up to this size are copied element by element
 
 
 def _tick_path(block: Block) -> tuple[str, str]:
@@ -61,14 +63,20 @@ def source(system: System) -> str:
             body.append(f"{indent}# {block.name}, every tick")
         for port in block.inputs:
             src = Port.parse(system.connections[f"{block.name}.{port}"])
-            vector = field_size(block.inputs[port]) > 1
-            body.append(f"{indent}s.{block.name}_u.{port}{'[:]' if vector else ''} = {_read(src)}")
+            size = field_size(block.inputs[port])
+            target = f"s.{block.name}_u.{port}"
+            if size == 1:
+                body.append(f"{indent}{target} = {_read(src)}")
+            elif size <= UNROLL:  # element by element: a slice copy costs more per tick
+                body += [f"{indent}{target}[{i}] = {_read(src)}[{i}]" for i in range(size)]
+            else:
+                body.append(f"{indent}{target}[:] = {_read(src)}")
         parts = ", ".join(f"s.{block.name}_{part}" for part in ("x", "u", "p", "y"))
         body.append(f"{indent}tick_{n}(t, {parts})")
     frame_s = schedule.periods["frame"]
     record = [
         f"            if (j + 1) % {frame} == 0:",
-        "                r = R[lane, f - frame0]",
+        "                r = R[lane, f - r0]",
         f"                r.time_s = (f * {frame_s.numerator}) / {frame_s.denominator}",
     ]
     for name, text in system.recorded.items():
@@ -87,12 +95,12 @@ def source(system: System) -> str:
         "",
         "",
         '@numba.njit(cache=True, error_model="numpy")',
-        "def advance(S, E, R, start, stop, frame0):",
+        "def advance(S, E, R, start, stop, e0, r0):",
         "    for lane in range(S.shape[0]):",
         "        s = S[lane]",
         "        for j in range(start, stop):",
         f"            f = j // {frame}",
-        "            e = E[lane, f - frame0]",
+        "            e = E[lane, f - e0]",
         f"            t = (j * {base.numerator}) / {base.denominator}",
         *body,
         *record,

@@ -13,13 +13,21 @@ from myodrive.blocks import codegen
 from myodrive.blocks.system import System
 from myodrive.errors import ParameterError
 
+_COMPILED: dict[int, tuple[System, ModuleType]] = {}
+
 
 def compile_system(system: System) -> ModuleType:
-    """The system's generated, compiled module (its ``advance``)."""
-    return codegen.load(system)
+    """The system's generated, compiled module (its ``advance``); looked up once per
+    system object."""
+    known = _COMPILED.get(id(system))
+    if known is None or known[0] is not system:
+        known = (system, codegen.load(system))
+        _COMPILED[id(system)] = known
+    return known[1]
 
 
-def _check(system: System, state: np.ndarray, outside: np.ndarray) -> None:
+def check_inputs(system: System, state: np.ndarray, outside: np.ndarray) -> None:
+    """Refuse a state or outside inputs that are not the system's (dtype, shape, lanes)."""
     same = state.dtype is system.state_dtype and outside.dtype is system.outside_dtype
     if same and state.ndim == 1 and outside.ndim == 2 and outside.shape[0] == state.shape[0]:
         return  # the common case, checked cheaply (the streaming runner's every call)
@@ -36,12 +44,12 @@ def _check(system: System, state: np.ndarray, outside: np.ndarray) -> None:
 def simulate(system: System, state: np.ndarray, outside: np.ndarray) -> np.ndarray:
     """Run every frame of ``outside`` (lanes, frames) from ``state`` (lanes,), which it
     advances in place; returns the recorded fields (lanes, frames)."""
-    _check(system, state, outside)
+    check_inputs(system, state, outside)
     module = compile_system(system)
     frames = outside.shape[1]
     record = np.zeros(outside.shape, system.record_dtype)
     per_frame = system.schedule.ratio("frame")
-    module.advance(state, np.ascontiguousarray(outside), record, 0, frames * per_frame, 0)
+    module.advance(state, np.ascontiguousarray(outside), record, 0, frames * per_frame, 0, 0)
     return record
 
 
@@ -53,15 +61,23 @@ class Stream:
         self.state = state
         self._advance = compile_system(system).advance
         self._per_frame = system.schedule.ratio("frame")
-        self._record = np.zeros((state.shape[0], 1), system.record_dtype)
+        self.record = np.zeros((state.shape[0], 1), system.record_dtype)
         self.frame = 0
 
     def step(self, outside: np.ndarray) -> np.ndarray:
         """Advance one frame on ``outside``, (lanes, 1) records of this frame's inputs (a
-        view of a longer array is fine); returns the frame's recorded fields (lanes, 1),
-        valid until the next call."""
-        _check(self.system, self.state, outside)
+        view of a longer array is fine); returns the frame's recorded fields (lanes, 1):
+        :attr:`record`, overwritten by the next call (copy what must be kept)."""
+        check_inputs(self.system, self.state, outside)
+        return self.step_at(outside, 0)
+
+    def step_at(self, outside: np.ndarray, index: int) -> np.ndarray:
+        """:meth:`step` on frame ``index`` of ``outside`` (lanes, frames), checked once by
+        the caller (:func:`check_inputs`): the streaming loop's fast path."""
         start = self.frame * self._per_frame
-        self._advance(self.state, outside, self._record, start, start + self._per_frame, self.frame)
+        frame = self.frame
+        self._advance(
+            self.state, outside, self.record, start, start + self._per_frame, frame - index, frame
+        )
         self.frame += 1
-        return self._record
+        return self.record

@@ -16,12 +16,14 @@ import math
 
 import numpy as np
 
+from myodrive.adc import quantise_all
 from myodrive.errors import ParameterError
 from myodrive.exo import laws
 from myodrive.exo.model import MUSCLES, Calibration, inputs, muscle_arms
-from myodrive.exo.params import OrthosisParams, WearerParams
-from myodrive.exo.wearer import EMG_STEP_MV
+from myodrive.exo.params import ControlParams, OrthosisParams, WearerParams
+from myodrive.exo.wearer import synthesise
 from myodrive.myo.calibration import Myoprocessor
+from myodrive.myo.force import force
 from myodrive.preprocess import Envelope, Lowpass
 from myodrive.recording import FloatArray, Recording
 
@@ -48,32 +50,30 @@ def session(
         pieces.append(np.zeros((3, int(rest * RATE_HZ))))
     excitation = np.maximum(np.hstack(pieces), wearer.co_contraction)
     n = excitation.shape[1]
-    # activation dynamics (first order), forces through the true curves, torque at the knee
-    alpha = 1.0 / (1.0 + wearer.activation_s * RATE_HZ)
-    activation = np.empty_like(excitation)
-    state = excitation[:, 0].copy()
-    for k in range(n):
-        state += alpha * (excitation[:, k] - state)
-        activation[:, k] = state
+    # EMG and activation by the wearer's laws (exo.wearer), the activation at the physics
+    # step of the closed loop; forces through the true curves, torque at the knee
+    substeps = ControlParams().substeps
+    cell_noise = orthosis.force_noise_n * rng.standard_normal(n)  # drawn first, then the EMG's
+    carrier, _ = inputs(n, RATE_HZ, seed + 1)
+    noise = wearer.emg_noise_mv * rng.standard_normal((3, n))
+    s_max = np.asarray(wearer.s_max_mv, dtype=float)
+    emg, activation = synthesise(
+        excitation, s_max, carrier, noise, 1.0 / (RATE_HZ * substeps), wearer.activation_s, substeps
+    )
     arms = muscle_arms().ravel()
     theta = math.radians(KNEE_DEG)
     torque = np.zeros(n)
     for m in range(3):
-        a, f_max, s_max = wearer.true_curvature[m], wearer.true_f_max_n[m], wearer.s_max_mv[m]
+        a, f_max = wearer.true_curvature[m], wearer.true_f_max_n[m]
         arm = laws.muscle_arm(arms, theta, m)
-        force = np.array([laws.force(v * s_max, s_max, a, f_max) for v in activation[m]])
-        torque += arm * force
+        muscle_force = np.array([force(v * s_max[m], s_max[m], a, f_max) for v in activation[m]])
+        torque += arm * muscle_force
     # the load cell (12-bit, noisy) reads the actuator's holding force; torque = force x arm
     p_arm = abs(orthosis.moment_arm_m(theta))
     force_step = 2 * orthosis.force_range_n / 4096
-    cell = torque / p_arm + orthosis.force_noise_n * rng.standard_normal(n)
-    measured = np.round(cell / force_step) * force_step * p_arm
-    # EMG: a band-limited carrier whose rectified mean is the excitation x s_max
-    carrier, _ = inputs(n, RATE_HZ, seed + 1)
-    level = np.asarray(wearer.s_max_mv)[:, None] * excitation
-    emg = level * carrier * math.sqrt(math.pi / 2)
-    emg += wearer.emg_noise_mv * rng.standard_normal(emg.shape)
-    emg = np.clip(np.round(emg / EMG_STEP_MV) * EMG_STEP_MV, -5.0, 5.0)
+    cell = torque / p_arm + cell_noise
+    measured = quantise_all(cell, force_step, -orthosis.force_range_n, orthosis.force_range_n)
+    measured *= p_arm
     return emg, measured, excitation
 
 

@@ -23,7 +23,7 @@ from myodrive.exo.laws import (
     simulate_knee,
     task_terms,
 )
-from myodrive.exo.laws import force as emg_to_force
+from myodrive.myo.force import force as emg_to_force
 
 
 @numba.njit(cache=True, error_model="numpy")

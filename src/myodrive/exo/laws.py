@@ -1,5 +1,7 @@
 """Pure compiled laws of the orthosis system: the intended motion, the knee's equation of
-motion for each task, the actuator's geometry, the EMG-to-force curve and its inverse.
+motion for each task, the actuator's geometry, the muscles' knee torque (through the
+EMG-to-force law of :mod:`myodrive.myo.force`, re-exported here as ``force`` and
+``inverse_force``).
 Knee angle: flexion [rad], 0 = straight; torques: extension positive [N m].
 
 Laws that need many constants take a block's parameter record and read the fields of one
@@ -13,6 +15,7 @@ import math
 import numba
 
 from myodrive.blocks import Spec
+from myodrive.myo.force import force
 
 G_MS2 = 9.80665
 TASK_EXTENSION, TASK_STEP = 0, 1
@@ -141,24 +144,6 @@ def muscle_torque(law, arms, theta, s_mv):
         level = force(s_mv[n], law.s_max_mv[n], law.curvature[n], law.f_max_n[n])
         total += muscle_arm(arms, theta, n) * level
     return total
-
-
-@numba.njit(cache=True, error_model="numpy")
-def force(s, s_max, a, f_max):
-    """EMG-to-force [N]: (exp(A s/s_max) - 1) / (exp(A) - 1) f_max, linear as A -> 0."""
-    x = s / s_max
-    if abs(a) < 1e-6:
-        return f_max * x
-    return f_max * math.expm1(a * x) / math.expm1(a)
-
-
-@numba.njit(cache=True, error_model="numpy")
-def inverse_force(f, a, f_max):
-    """Excitation [fraction of s_max] that makes force f [N]: the inverse of :func:`force`."""
-    y = min(max(f / f_max, 0.0), 1.0)
-    if abs(a) < 1e-6:
-        return y
-    return math.log1p(y * math.expm1(a)) / a
 
 
 @numba.njit(cache=True, error_model="numpy")

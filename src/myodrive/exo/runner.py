@@ -12,6 +12,7 @@ from pydantic import ValidationError
 
 from myodrive import blocks
 from myodrive.blocks.record import fill
+from myodrive.blocks.runner import check_inputs
 from myodrive.errors import ParameterError
 from myodrive.exo import system as knee
 from myodrive.exo.model import TASKS, Calibration, inputs, muscle_arms, task_geometry
@@ -195,18 +196,22 @@ class Stream:
         self.system = setup.system()
         self._outside = setup.outside(self.system)
         self._stream = blocks.Stream(self.system, setup.initial_state(self.system))
+        check_inputs(self.system, self._stream.state, self._outside)
+        self.fields: tuple[str, ...] = self.system.record_dtype.names or ()
+        self._row = self._stream.record.view(np.float64).reshape(-1)  # the record's floats
 
     @property
     def k(self) -> int:
         """Ticks done."""
         return self._stream.frame
 
-    def step(self) -> np.void:
-        """Advance one tick; returns its recorded fields (a record: ``row["time_s"]``)."""
+    def step(self) -> FloatArray:
+        """Advance one tick; returns its recorded fields, in the order of :attr:`fields`."""
         k = self.k
         if k >= self.setup.n_ticks:
             raise ParameterError(f"the run has {self.setup.n_ticks} ticks; all are done")
-        return self._stream.step(self._outside[:, k : k + 1])[0, 0].copy()
+        self._stream.step_at(self._outside, k)
+        return self._row.copy()
 
     @property
     def events(self) -> list[dict[str, float | str]]:

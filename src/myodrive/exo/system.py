@@ -5,6 +5,7 @@ their parameters and start state from the typed settings (:mod:`myodrive.exo.par
 
 from __future__ import annotations
 
+import functools
 import math
 from fractions import Fraction
 from typing import Any
@@ -16,6 +17,7 @@ from myodrive.blocks import System
 from myodrive.errors import ParameterError
 from myodrive.exo import control, hardware, laws, safety, wearer
 from myodrive.exo.params import ControlParams, OrthosisParams, WearerParams
+from myodrive.myo.force import inverse_force
 from myodrive.recording import FloatArray
 
 METHODS = ("dfc", "dhbm")
@@ -118,10 +120,16 @@ def periods(control_params: ControlParams) -> tuple[Fraction, Fraction, Fraction
 
 
 def knee_system(method: str, control_params: ControlParams) -> System:
-    """The closed loop of wearer, orthosis and controller (``dfc`` or ``dhbm``)."""
+    """The closed loop of wearer, orthosis and controller (``dfc`` or ``dhbm``). Systems of
+    the same method and rates are one object (so are their record types, which the
+    compiled composition's dispatch then recognises at once)."""
     if method not in METHODS:
         raise ParameterError(f"unknown method {method!r}; known: {sorted(METHODS)}")
-    tick, physics, high = periods(control_params)
+    return _knee_system(method, *periods(control_params))
+
+
+@functools.lru_cache(maxsize=32)
+def _knee_system(method: str, tick: Fraction, physics: Fraction, high: Fraction) -> System:
     controller = [control.DFC.renamed("dfc", tick)]
     command = "dfc.speed_command_m_s"
     if method == "dhbm":
@@ -301,7 +309,7 @@ def start_state(system: System, state: np.ndarray, orthosis: OrthosisParams) -> 
     for n in range(3):
         a, f_max, s_max = person["curvature"][n], person["f_max_n"][n], person["s_max_mv"][n]
         arm = max(abs(laws.muscle_arm(person["arms_m"], theta, n)), 1e-3)
-        excitation = laws.inverse_force(shares[n] / arm, a, f_max)
+        excitation = inverse_force(shares[n] / arm, a, f_max)
         activation[n] = min(max(excitation, person["co_contraction"]), 1.0)
         level = activation[n] * s_max  # the rectified EMG's mean [mV]
         # transposed direct form II at steady state under a constant input

@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 
 import numba
+import numpy as np
 
 from myodrive.adc import quantise
 from myodrive.blocks import Block
@@ -17,14 +18,51 @@ from myodrive.exo.laws import (
     BODY,
     MUSCLE_LAW,
     floor_share,
-    inverse_force,
     min_jerk,
     muscle_arm,
     muscle_torque,
     task_terms,
 )
+from myodrive.myo.force import inverse_force
 
 EMG_STEP_MV = 10.0 / 4096  # 12-bit ADC over +-5 V after the electrodes' x1000 gain
+
+
+@numba.njit(cache=True, error_model="numpy")
+def emg_sample(excitation, s_max_mv, carrier, noise_mv):
+    """One EMG sample [mV] at the ADC: a unit-variance carrier scaled so that its rectified
+    mean is the excitation [fraction of s_max] x s_max [mV] (a Gaussian's mean |x| is
+    sigma sqrt(2/pi)), plus electrode noise [mV], through the 12-bit ADC (+-5 mV)."""
+    raw = s_max_mv * excitation * carrier * math.sqrt(math.pi / 2) + noise_mv
+    return quantise(raw, EMG_STEP_MV, -5.0, 5.0)
+
+
+@numba.njit(cache=True, error_model="numpy")
+def activation_step(activation, excitation, dt_s, tau_s):
+    """First-order excitation-to-activation dynamics over one step of ``dt_s`` [s] with
+    time constant ``tau_s`` [s], explicit Euler (the physics step, 0.2 ms, is 200 x
+    smaller than the 40 ms time constant); activation and excitation [fraction of s_max]."""
+    return activation + dt_s * (excitation - activation) / tau_s
+
+
+@numba.njit(cache=True, error_model="numpy")
+def synthesise(excitation, s_max_mv, carrier, noise_mv, dt_s, tau_s, substeps):
+    """(EMG (3, n) [mV], activation (3, n)) of excitations (3, n) held for one sample each:
+    :func:`emg_sample` per sample, :func:`activation_step` ``substeps`` times per sample
+    from rest at the first excitation (the muscles block's laws, for sessions without the
+    closed loop)."""
+    n = excitation.shape[1]
+    emg = np.empty((3, n))
+    activation = np.empty((3, n))
+    for m in range(3):
+        state = excitation[m, 0]
+        for k in range(n):
+            emg[m, k] = emg_sample(excitation[m, k], s_max_mv[m], carrier[m, k], noise_mv[m, k])
+            for _ in range(substeps):
+                state = activation_step(state, excitation[m, k], dt_s, tau_s)
+            activation[m, k] = state
+    return emg, activation
+
 
 NEUROMOTOR_PARAMS = {
     **BODY,
@@ -67,8 +105,7 @@ def neuromotor_tick(t, x, u, p, y):
         e = inverse_force(torques[n] / max(arm, 1e-3), p.curvature[n], p.f_max_n[n])
         y.excitation[n] = min(max(e, p.co_contraction), 1.0)  # co-contraction: the least drive
         noise = u.noise[n] * p.emg_noise_mv
-        raw = p.s_max_mv[n] * y.excitation[n] * u.carrier[n] * math.sqrt(math.pi / 2) + noise
-        y.emg_mv[n] = quantise(raw, EMG_STEP_MV, -5.0, 5.0)
+        y.emg_mv[n] = emg_sample(y.excitation[n], p.s_max_mv[n], u.carrier[n], noise)
     y.intended_rad = want
     y.floor_share = share
 
@@ -103,7 +140,7 @@ def muscles_tick(t, x, u, p, y):
     muscles' knee torque through the true EMG-to-force curves, and the wearer's perception
     of the actuator's torque (first order, ``perception_s``)."""
     for n in range(3):
-        x.activation[n] += p.dt_s * (u.excitation[n] - x.activation[n]) / p.activation_s
+        x.activation[n] = activation_step(x.activation[n], u.excitation[n], p.dt_s, p.activation_s)
     a, s_max = x.activation, p.s_max_mv
     levels = (a[0] * s_max[0], a[1] * s_max[1], a[2] * s_max[2])
     y.muscle_torque_nm = muscle_torque(p, p.arms_m, u.theta_rad, levels)
