@@ -12,8 +12,9 @@ import pytest
 
 from myodrive.cli.main import run
 from myodrive.errors import FileFormatError
-from myodrive.fitting.protocol import WARMUP, FitSettings, run_fit
+from myodrive.fitting.protocol import WARMUP
 from myodrive.fitting.runlog import EvaluationLog
+from myodrive.insect.fit import FitSettings, run_fit
 
 SETTINGS = FitSettings(reference="quarter", optimizer="smd", budget=42, iterations=3, seed=4)
 

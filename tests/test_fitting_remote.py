@@ -12,7 +12,6 @@ import time
 import numpy as np
 import pytest
 
-from myodrive.fitting.protocol import FitSettings, run_fit
 from myodrive.fitting.remote import (
     TOKEN_ENV,
     PlantServer,
@@ -21,6 +20,7 @@ from myodrive.fitting.remote import (
     load_token,
 )
 from myodrive.insect.data import default_data
+from myodrive.insect.fit import FitSettings, run_fit
 from myodrive.insect.plant import SimulatedRobot
 
 
@@ -133,7 +133,7 @@ def test_fit_over_the_remote_plant_matches_a_local_fit(server, tmp_path):
     for key in ("error_best", "params_best", "evaluations"):
         assert remote[key] == local[key], key
     wrong = FitSettings(reference="full", optimizer="cma", budget=4)
-    with pytest.raises(Exception, match="quarter reference"):
+    with pytest.raises(Exception, match="reference 'quarter' there, 'full' here"):
         run_fit(tmp_path / "wrong", wrong, remote=server.address)
 
 

@@ -165,7 +165,7 @@ def test_serving_beyond_loopback_needs_a_token(plant, tmp_path, capsys, caplog, 
         assert "without a token" in caplog.text
     with serving(plant, host="0.0.0.0") as server:
         client = RemotePlant("127.0.0.1", server.address[1], timeout_s=10, token=load_token())
-        assert client.space.kind == plant.space.kind
+        assert client.describe() == plant.describe()
 
 
 @pytest.fixture(scope="module")

@@ -1,15 +1,21 @@
-"""``myodrive fit`` and ``myodrive report``: the paper's protocol with any optimiser."""
+"""``myodrive fit``, ``serve`` and ``report``: the insect paper's protocol with any
+optimiser."""
 
 from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 from rich.console import Console
 
 from myodrive.errors import ParameterError
+
+if TYPE_CHECKING:
+    from collections.abc import Callable
+
+    from myodrive.fitting.settings import RunSettings
 
 console = Console(stderr=True)
 TRANSFORMS = {
@@ -71,18 +77,7 @@ def fit(
 ) -> None:
     """The paper's protocol: diagnostic, 10 warm-up evaluations, the optimiser, diagnostic
     again; every evaluation logged durably so --resume continues after a crash."""
-    from rich.progress import (
-        BarColumn,
-        MofNCompleteColumn,
-        Progress,
-        TextColumn,
-        TimeElapsedColumn,
-        TimeRemainingColumn,
-    )
-
-    from myodrive.fitting.protocol import WARMUP, FitSettings, run_fit
-    from myodrive.fitting.remote import load_token
-    from myodrive.fitting.report import write_report
+    from myodrive.insect.fit import FitSettings, run_fit, write_report
 
     if transform not in TRANSFORMS:
         raise ParameterError(f"--transform must be one of {sorted(TRANSFORMS)}, got {transform!r}")
@@ -98,10 +93,55 @@ def fit(
         levator=levator or "",
         depressor=depressor or "",
     )
+    summary = _run(
+        run_fit,
+        write_report,
+        out,
+        settings,
+        unit="deg^2",
+        resume=resume,
+        remote=remote,
+        token_file=token_file,
+        as_json=as_json,
+    )
+    if summary is not None:
+        console.print(
+            f"{summary['optimizer']}: rms {summary['rms_deg_initial']:.2f} -> "
+            f"{summary['rms_deg_best']:.2f} deg in {summary['evaluations']} evaluations "
+            f"({summary['evaluations_this_run']} this run); files and figures in {out}"
+        )
+
+
+def _run(
+    run_fit: Callable[..., dict[str, Any]],
+    write_report: Callable[[Path], list[Path]],
+    out: Path,
+    settings: RunSettings,
+    *,
+    unit: str,
+    resume: bool,
+    remote: str | None,
+    token_file: Path | None,
+    as_json: bool,
+) -> dict[str, Any] | None:
+    """A run of ``run_fit`` with a progress bar (best error in ``unit``), then its
+    figures; prints the summary with ``as_json`` and returns None, else returns it."""
+    from rich.progress import (
+        BarColumn,
+        MofNCompleteColumn,
+        Progress,
+        TextColumn,
+        TimeElapsedColumn,
+        TimeRemainingColumn,
+    )
+
+    from myodrive.fitting.protocol import WARMUP
+    from myodrive.fitting.remote import load_token
+
     settings.check()
     address = parse_address(remote) if remote else None
     token = load_token(token_file) if remote else None
-    total = WARMUP + 2 + budget
+    total = WARMUP + 2 + settings.budget
     columns = (
         TextColumn("{task.description}"),
         BarColumn(),
@@ -111,28 +151,19 @@ def fit(
         TimeRemainingColumn(),
     )
     with Progress(*columns, console=console, disable=as_json) as bar:
-        task = bar.add_task(f"{optimizer} fit", total=total, best="-")
+        task = bar.add_task(f"{settings.optimizer} fit", total=total, best="-")
 
         def report(done: int, best: float) -> None:
-            bar.update(task, completed=min(done, total), best=f"{best:.4g} deg^2")
+            bar.update(task, completed=min(done, total), best=f"{best:.4g} {unit}")
 
         summary = run_fit(
-            out,
-            settings,
-            resume=resume,
-            progress=report,
-            remote=address,
-            token=token,
+            out, settings, resume=resume, progress=report, remote=address, token=token
         )
     write_report(out)
     if as_json:
         print(json.dumps(summary))
-        return
-    console.print(
-        f"{summary['optimizer']}: rms {summary['rms_deg_initial']:.2f} -> "
-        f"{summary['rms_deg_best']:.2f} deg in {summary['evaluations']} evaluations "
-        f"({summary['evaluations_this_run']} this run); files and figures in {out}"
-    )
+        return None
+    return summary
 
 
 def parse_address(text: str) -> tuple[str, int]:
@@ -196,9 +227,16 @@ def serve(
             console.print(f"stopped after {server.evaluations} evaluations")
 
 
-def report(run: Annotated[Path, typer.Argument(help="A folder written by myodrive fit.")]) -> None:
+def report(
+    run: Annotated[Path, typer.Argument(help="A folder written by myodrive fit.")],
+) -> None:
     """Rebuild a run's figures from its saved files alone."""
-    from myodrive.fitting.report import write_report
+    from myodrive.fitting.settings import saved_objective
 
+    name = saved_objective(run)
+    if name in (None, "insect-ctr"):
+        from myodrive.insect.fit import write_report
+    else:
+        from myodrive.fitting.report import write_report
     for path in write_report(run):
         console.print(f"wrote {path}")

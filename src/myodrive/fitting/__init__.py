@@ -1,3 +1,5 @@
-"""Finding the transform's parameters: one ask/tell optimiser interface (the paper's extended
-SMD, CMA-ES, Nelder-Mead, Powell, random search), the paper's run protocol with a durable,
-resumable evaluation log."""
+"""Fitting an objective's parameters (the insect's transform, the knee orthosis's control
+gains, any :class:`~myodrive.fitting.objective.Objective`): one ask/tell optimiser interface
+(the paper's extended SMD, CMA-ES, Nelder-Mead, Powell, random search), the paper's run
+protocol with a durable, resumable evaluation log, a plant server and client, and the
+run's report."""

@@ -1,7 +1,7 @@
-"""The plant in another process: a server that evaluates parameter sets for clients over
-TCP (one JSON object per line, each authenticated with a shared token), and a client with
-the :class:`Plant` interface, so a robot's real-time computer can stand in for the
-simulation.
+"""The plant in another process: a server that evaluates an objective's points for clients
+over TCP (one JSON object per line, each authenticated with a shared token), and a client
+that is that objective (:class:`~myodrive.fitting.objective.Objective`) on this side, so a
+robot's real-time computer can stand in for the simulation.
 
 Each request carries an id. The server keeps the answers to the last requests of each
 client, so a client that lost its connection resends the same id after reconnecting and

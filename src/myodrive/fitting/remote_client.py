@@ -1,5 +1,6 @@
-"""The client of a plant server, with the :class:`~myodrive.insect.plant.Plant` interface.
-The wire format is in :mod:`myodrive.fitting.remote_protocol`."""
+"""The client of a plant server: the objective the server serves, as an
+:class:`~myodrive.fitting.objective.Objective`. The wire format is in
+:mod:`myodrive.fitting.remote_protocol`."""
 
 from __future__ import annotations
 
@@ -11,6 +12,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
+from myodrive.errors import ParameterError
+from myodrive.fitting.objective import Objective, Result, check_points, check_seeds
 from myodrive.fitting.remote_protocol import (
     AUTH,
     NONCE_BYTES,
@@ -21,13 +24,12 @@ from myodrive.fitting.remote_protocol import (
     unframe,
     verify,
 )
-from myodrive.insect.plant import Evaluation
-from myodrive.insect.transform import ParameterSpace
 from myodrive.recording import FloatArray
 
 
 class RemotePlant:
-    """Client with the :class:`~myodrive.insect.plant.Plant` interface.
+    """The objective a plant server serves (an :class:`~myodrive.fitting.objective.Objective`:
+    its names, bounds, start point and identity as the server's hello told them).
 
     Parameters
     ----------
@@ -62,10 +64,45 @@ class RemotePlant:
         self._server_nonce = self._client_nonce = b""
         self._seq = 0
         hello = self._call(None)
-        self.space = ParameterSpace.of(hello["kind"])
-        self.reference_name = str(hello["reference"])
-        self.max_batch = int(hello["max_batch"])
-        self.max_trajectory_batch = int(hello["max_trajectory_batch"])
+        try:
+            self._identity = dict(hello["objective"])
+            self.names = tuple(str(name) for name in hello["names"])
+            self.lower, self.upper, self.start = (
+                np.array(hello[part], dtype=np.float64) for part in ("lower", "upper", "start")
+            )
+            self.error_name = str(hello["error_name"])
+            self.extra_names = tuple(str(name) for name in hello["extra_names"])
+            self.max_batch = int(hello["max_batch"])
+            self.max_trajectory_batch = int(hello["max_trajectory_batch"])
+        except (KeyError, TypeError, ValueError) as exc:
+            raise RemotePlantError(f"{self._where} sent a malformed hello ({exc})") from exc
+
+    def describe(self) -> dict[str, Any]:
+        """The served objective's identity."""
+        return dict(self._identity)
+
+    def check_serves(self, objective: Objective) -> None:
+        """Refuse a server whose objective is not ``objective`` (another identity, other
+        parameters, bounds, start point, error or extras)."""
+        ours = {**objective.describe(), "parameters": list(objective.names)}
+        theirs = {**self.describe(), "parameters": list(self.names)}
+        differences = [
+            f"{key} {theirs.get(key)!r} there, {ours.get(key)!r} here"
+            for key in sorted(set(ours) | set(theirs))
+            if theirs.get(key) != ours.get(key)
+        ]
+        same_box = all(
+            np.array_equal(getattr(self, part), getattr(objective, part))
+            for part in ("lower", "upper", "start")
+        )
+        if not same_box:
+            differences.append("other bounds or start point")
+        if (self.error_name, self.extra_names) != (objective.error_name, objective.extra_names):
+            differences.append(f"measures {self.error_name}, {list(self.extra_names)} there")
+        if differences:
+            raise ParameterError(
+                f"{self._where} serves another objective than this run's: " + "; ".join(differences)
+            )
 
     @property
     def _where(self) -> str:
@@ -166,16 +203,12 @@ class RemotePlant:
         raise RemotePlantError(f"lost {self._where}: {last}")
 
     def evaluate(
-        self, vectors: FloatArray, *, trajectories: bool = False, seeds: ArrayLike | None = None
-    ) -> Evaluation:
-        """Errors (and, on request, trajectories) of a batch, evaluated remotely in requests
-        of at most the server's batch size."""
-        batch = self.space.check(vectors)
-        if seeds is None:
-            raise RemotePlantError("a remote evaluation needs explicit noise seeds")
-        seed_list = [int(s) for s in np.asarray(seeds).reshape(-1)]
-        if len(seed_list) != batch.shape[0]:
-            raise RemotePlantError(f"{len(seed_list)} seeds for {batch.shape[0]} vectors")
+        self, points: FloatArray, /, *, seeds: ArrayLike, trajectories: bool = False
+    ) -> Result:
+        """Errors, extras (and, on request, trajectories) of ``points`` (n, d) with
+        ``seeds`` (n,), evaluated remotely in requests of at most the server's batch size."""
+        batch = check_points(self, points)
+        seed_list = [int(s) for s in check_seeds(seeds, batch.shape[0])]
         step = self.max_trajectory_batch if trajectories else self.max_batch
         replies = []
         for start in range(0, batch.shape[0], step):
@@ -191,13 +224,16 @@ class RemotePlant:
                     }
                 )
             )
-        names = replies[0]["trajectories"].keys()
-        traces = {
-            k: np.concatenate([np.asarray(r["trajectories"][k]) for r in replies]) for k in names
-        }
-        return Evaluation(
-            errors=np.concatenate([np.asarray(r["errors"], dtype=float) for r in replies]),
-            rms_deg=np.concatenate([np.asarray(r["rms_deg"], dtype=float) for r in replies]),
-            n_samples=int(replies[0]["n_samples"]),
-            trajectories=traces,
+
+        def joined(part: str, name: str | None = None) -> FloatArray:
+            return np.concatenate(
+                [np.asarray(r[part] if name is None else r[part][name], float) for r in replies]
+            )
+
+        return Result(
+            errors=joined("errors"),
+            extras={name: joined("extras", name) for name in self.extra_names},
+            trajectories={
+                name: joined("trajectories", name) for name in replies[0]["trajectories"]
+            },
         )

@@ -1,9 +1,10 @@
-"""Wire format of the remote plant, ``myodrive-plant/2``: framing, authentication, limits
-and the validation of every request.
+"""Wire format of the remote plant, ``myodrive-plant/3``: framing, authentication, limits
+and the validation of every request. The plant serves one objective
+(:class:`~myodrive.fitting.objective.Objective`).
 
 Connection
     The server opens with an unsigned greeting line
-    ``{"protocol": "myodrive-plant/2", "nonce": <32 hex digits>, "auth": "hmac-sha256"}``
+    ``{"protocol": "myodrive-plant/3", "nonce": <32 hex digits>, "auth": "hmac-sha256"}``
     (``"auth": "none"`` when it runs without a token, on loopback only). A server at its
     connection cap sends ``{"error": ...}`` instead and closes. A connection that sends no
     hello within the server's hello timeout, or no complete line within its read timeout,
@@ -20,15 +21,18 @@ Frames
     The protocol authenticates; it does not encrypt.
 Requests
     ``{"op": "hello", "client": <name>, "nonce": <32 hex digits>}`` first, answered with
-    the plant's transform, parameter names, reference and limits; then
+    the objective's identity (``objective``: its ``describe()``), parameter ``names``,
+    ``lower`` and ``upper`` bounds, ``start`` point, ``error_name`` and ``extra_names``
+    (the measures an evaluation returns), and the server's limits; then
     ``{"op": "evaluate", "id": <int>, "vectors": [[...], ...], "seeds": [<int>, ...],
-    "trajectories": <bool>}``, answered with ``errors`` [deg^2], ``rms_deg`` [deg],
-    ``n_samples`` and ``trajectories``. Ids are integers in [0, 2^63), seeds (the plant's
-    unsigned 64-bit noise seeds) in [0, 2^64). The server
-    stores answers per client and id with a digest of the request: a client that resends an
-    id after reconnecting gets the stored answer, an id resent with another request is an
-    error. Any request that breaks these rules gets ``{"error": ...}`` and the connection
-    stays open, except for authentication failures and lines longer than the server's limit.
+    "trajectories": <bool>}``, answered with ``errors`` (the objective's unit),
+    ``extras`` (name -> one value per vector) and ``trajectories`` (name -> one list per
+    vector, or none). Ids are integers in [0, 2^63), seeds (unsigned 64-bit) in
+    [0, 2^64). The server stores answers per client and id with a digest of the request:
+    a client that resends an id after reconnecting gets the stored answer, an id resent
+    with another request is an error. Any request that breaks these rules gets
+    ``{"error": ...}`` and the connection stays open, except for authentication failures
+    and lines longer than the server's limit.
 
 The shared secret (the token) comes from a file or from :data:`TOKEN_ENV`.
 """
@@ -50,17 +54,17 @@ from typing import Any
 import numpy as np
 
 from myodrive.errors import FileFormatError, MyodriveError, ParameterError
-from myodrive.insect.transform import ParameterSpace
+from myodrive.fitting.objective import Objective, check_points
 from myodrive.recording import FloatArray
 
-PROTOCOL = "myodrive-plant/2"
+PROTOCOL = "myodrive-plant/3"
 AUTH = "hmac-sha256"
 TOKEN_ENV = "MYODRIVE_PLANT_TOKEN"
 MIN_TOKEN_CHARS = 16
 NONCE_BYTES = 16
 NO_MAC = "-"
 ID_LIMIT = 2**63  # ids lie in [0, ID_LIMIT)
-SEED_LIMIT = 2**64  # seeds lie in [0, SEED_LIMIT): the plant's noise seeds are uint64
+SEED_LIMIT = 2**64  # seeds lie in [0, SEED_LIMIT): evaluation seeds are uint64
 MAX_CLIENT_CHARS = 128
 _READ_CHUNK = 65536
 
@@ -259,9 +263,10 @@ def parse_hello(request: dict[str, Any]) -> Hello:
 
 
 def parse_evaluate(
-    request: dict[str, Any], space: ParameterSpace, max_batch: int, max_trajectory_batch: int
+    request: dict[str, Any], objective: Objective, max_batch: int, max_trajectory_batch: int
 ) -> Evaluate:
-    """Validate an evaluate request against the plant's space and the server's limits."""
+    """Validate an evaluate request against the objective's parameters and bounds and the
+    server's limits."""
     _fields(request, {"op", "id", "vectors", "seeds"}, {"trajectories"})
     ident = _integer(request["id"], "id", ID_LIMIT)
     rows, seeds = request["vectors"], request["seeds"]
@@ -275,10 +280,11 @@ def parse_evaluate(
         kind = "with trajectories " if trajectories else ""
         raise ProtocolError(f"{len(rows)} vectors in one request {kind}(at most {limit})")
     values = []
+    dimension = len(objective.names)
     for row in rows:
-        if not isinstance(row, list) or len(row) != space.dimension:
+        if not isinstance(row, list) or len(row) != dimension:
             raise ProtocolError(
-                f"each vector must be a list of {space.dimension} numbers {list(space.names)}"
+                f"each vector must be a list of {dimension} numbers {list(objective.names)}"
             )
         for v in row:
             if not isinstance(v, int | float) or isinstance(v, bool):
@@ -286,9 +292,9 @@ def parse_evaluate(
             if (isinstance(v, int) and abs(v) > 1e300) or not math.isfinite(v):
                 raise ProtocolError(f"vector entry {v!r:.40} is not a finite number")
             values.append(float(v))
-    batch = np.array(values).reshape(len(rows), space.dimension)
+    batch = np.array(values).reshape(len(rows), dimension)
     try:
-        batch = space.check(batch)
+        batch = check_points(objective, batch)
     except ParameterError as exc:
         raise ProtocolError(str(exc)) from exc
     if not isinstance(seeds, list) or len(seeds) != len(rows):

@@ -1,6 +1,7 @@
-"""The plant server: authenticated connections, bounded lines, batches, connections and
-answer cache, and evaluations in chunks taken in turn so no client waits for another's
-whole batch. The wire format is in :mod:`myodrive.fitting.remote_protocol`."""
+"""The plant server: one objective (:class:`~myodrive.fitting.objective.Objective`) served
+over authenticated connections, with bounded lines, batches, connections and answer cache,
+and evaluations in chunks taken in turn so no client waits for another's whole batch. The
+wire format is in :mod:`myodrive.fitting.remote_protocol`."""
 
 from __future__ import annotations
 
@@ -19,6 +20,7 @@ from typing import Any
 import numpy as np
 
 from myodrive.errors import ParameterError
+from myodrive.fitting.objective import Objective
 from myodrive.fitting.remote_protocol import (
     AUTH,
     PROTOCOL,
@@ -36,8 +38,6 @@ from myodrive.fitting.remote_protocol import (
     unframe,
     verify,
 )
-from myodrive.insect.layout import LANES
-from myodrive.insect.plant import SimulatedRobot
 
 log = logging.getLogger(__name__)
 
@@ -53,7 +53,8 @@ class ServerLimits:
     max_batch
         Most vectors in one request (the client splits larger batches).
     max_trajectory_batch
-        Most vectors in one request with trajectories (each about 2.8 MB of JSON).
+        Most vectors in one request with trajectories (the insect's are about 2.8 MB of
+        JSON each).
     read_timeout_s
         Longest wait for a complete request line, or for a reply to be taken [s].
     hello_timeout_s
@@ -64,7 +65,7 @@ class ServerLimits:
     cache_bytes
         Memory for stored answers [bytes], oldest evicted first.
     chunk_vectors
-        Vectors evaluated per turn (a multiple of the kernel's 16 lanes).
+        Vectors evaluated per turn (for the insect, a multiple of its kernel's 16 lanes).
     """
 
     max_line_bytes: int = 4 * 2**20
@@ -79,12 +80,10 @@ class ServerLimits:
     def check(self) -> None:
         """Refuse limits that cannot work."""
         counts = (self.max_line_bytes, self.max_batch, self.max_trajectory_batch)
-        if min(*counts, self.max_connections, self.cache_bytes) < 1:
+        if min(*counts, self.max_connections, self.cache_bytes, self.chunk_vectors) < 1:
             raise ParameterError("server limits must be positive")
         if not min(self.read_timeout_s, self.hello_timeout_s) > 0:
             raise ParameterError("read and hello timeouts must be > 0 s")
-        if self.chunk_vectors < LANES or self.chunk_vectors % LANES:
-            raise ParameterError(f"chunk_vectors must be a multiple of {LANES}")
 
 
 class _Turns:
@@ -123,7 +122,7 @@ class _Answer:
 
 
 class PlantServer(socketserver.ThreadingTCPServer):
-    """Serve ``plant`` on ``host:port`` (port 0 picks a free one; see :attr:`address`).
+    """Serve ``objective`` on ``host:port`` (port 0 picks a free one; see :attr:`address`).
 
     ``token`` is the shared secret every request is authenticated with; without one the
     server listens on loopback only (and logs a warning)."""
@@ -133,7 +132,7 @@ class PlantServer(socketserver.ThreadingTCPServer):
 
     def __init__(
         self,
-        plant: SimulatedRobot,
+        objective: Objective,
         host: str = "127.0.0.1",
         port: int = 0,
         *,
@@ -143,7 +142,7 @@ class PlantServer(socketserver.ThreadingTCPServer):
         if token is None:
             self.check_host(host)
             log.warning("plant server on %s without a token: any local user may connect", host)
-        self.plant = plant
+        self.objective = objective
         self.token = token
         self.limits = limits or ServerLimits()
         self.limits.check()
@@ -201,12 +200,16 @@ class PlantServer(socketserver.ThreadingTCPServer):
 
     def hello_reply(self) -> dict[str, Any]:
         """What a client learns at hello."""
-        space = self.plant.space
+        objective = self.objective
         return {
             "protocol": PROTOCOL,
-            "kind": space.kind,
-            "names": list(space.names),
-            "reference": self.plant.reference_name,
+            "objective": objective.describe(),
+            "names": list(objective.names),
+            "lower": [float(v) for v in objective.lower],
+            "upper": [float(v) for v in objective.upper],
+            "start": [float(v) for v in objective.start],
+            "error_name": objective.error_name,
+            "extra_names": list(objective.extra_names),
             "max_batch": self.limits.max_batch,
             "max_trajectory_batch": self.limits.max_trajectory_batch,
         }
@@ -257,25 +260,24 @@ class PlantServer(socketserver.ThreadingTCPServer):
 
     def _evaluate(self, request: Evaluate) -> bytes:
         step = self.limits.chunk_vectors
-        errors, rms, traces, n_samples = [], [], [], 0
+        parts = []
         for start in range(0, request.vectors.shape[0], step):
             with self._turns.turn():
-                result = self.plant.evaluate(
-                    request.vectors[start : start + step],
-                    trajectories=request.trajectories,
-                    seeds=request.seeds[start : start + step],
+                parts.append(
+                    self.objective.evaluate(
+                        request.vectors[start : start + step],
+                        trajectories=request.trajectories,
+                        seeds=request.seeds[start : start + step],
+                    )
                 )
-            errors.append(result.errors)
-            rms.append(result.rms_deg)
-            traces.append(result.trajectories)
-            n_samples = result.n_samples
+        extras = self.objective.extra_names
         reply = {
             "id": request.id,
-            "errors": np.concatenate(errors).tolist(),
-            "rms_deg": np.concatenate(rms).tolist(),
-            "n_samples": n_samples,
+            "errors": np.concatenate([part.errors for part in parts]).tolist(),
+            "extras": {n: np.concatenate([p.extras[n] for p in parts]).tolist() for n in extras},
             "trajectories": {
-                name: np.concatenate([t[name] for t in traces]).tolist() for name in traces[0]
+                name: np.concatenate([p.trajectories[name] for p in parts]).tolist()
+                for name in parts[0].trajectories
             },
         }
         return json.dumps(reply).encode()
@@ -359,7 +361,7 @@ class _Handler(socketserver.BaseRequestHandler):
                 raise ProtocolError("send hello before evaluate")
             limits = server.limits
             evaluate = parse_evaluate(
-                request, server.plant.space, limits.max_batch, limits.max_trajectory_batch
+                request, server.objective, limits.max_batch, limits.max_trajectory_batch
             )
             return server.answer(self.client, evaluate)
         raise ProtocolError(f"unknown op {op!r:.40}; use hello or evaluate")

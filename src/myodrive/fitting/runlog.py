@@ -2,9 +2,10 @@
 disk as it finishes, each line ending in a CRC-32 of its content so a line cut by a crash
 (kill -9 mid-write) is recognised and dropped, never trusted.
 
-Columns: ``index, phase, seed, <parameter names...>, error_deg2, rms_deg, crc32``; numbers
-are written with 17 significant digits, so a resumed run reads back exactly what was
-measured.
+Columns: ``index, phase, seed, <parameter names...>, <error>, <extras...>, crc32``, the
+error's and the extras' names those of the objective (the insect's: ``error_deg2, rms_deg``);
+numbers are written with 17 significant digits, so a resumed run reads back exactly what
+was measured.
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from myodrive.errors import FileFormatError
+from myodrive.errors import FileFormatError, ParameterError
 from myodrive.recording import FloatArray
 
 
@@ -29,7 +30,7 @@ class LoggedEvaluation:
     seed: int
     params: FloatArray
     error: float
-    rms_deg: float
+    extras: dict[str, float]
 
 
 def _crc(text: str) -> str:
@@ -37,13 +38,33 @@ def _crc(text: str) -> str:
 
 
 class EvaluationLog:
-    """Append-only evaluation log at ``path`` for parameters called ``names``."""
+    """Append-only evaluation log at ``path`` for parameters called ``names``.
 
-    def __init__(self, path: Path, names: tuple[str, ...]) -> None:
+    ``measures`` names the error's column and then the extras' (``("error_deg2",
+    "rms_deg")``); None takes them from the header of the log at ``path``, to read a log
+    whose objective is not at hand."""
+
+    def __init__(
+        self, path: Path, names: tuple[str, ...], measures: tuple[str, ...] | None = None
+    ) -> None:
         self.path = Path(path)
         self.names = names
-        self.header = ",".join(["index", "phase", "seed", *names, "error_deg2", "rms_deg", "crc32"])
+        if measures is None:
+            measures = self._measures_in_header()
+        if not measures:
+            raise ParameterError("an evaluation log needs at least the error's column")
+        self.error_name, self.extra_names = measures[0], measures[1:]
+        self.header = ",".join(["index", "phase", "seed", *names, *measures, "crc32"])
         self.dropped_last_line = False
+
+    def _measures_in_header(self) -> tuple[str, ...]:
+        with self.path.open(encoding="utf-8", errors="replace") as handle:
+            cells = handle.readline().rstrip("\n").split(",")
+        measures = tuple(cells[3 + len(self.names) : -1])
+        fixed = cells[: 3 + len(self.names)] == ["index", "phase", "seed", *self.names]
+        if not (fixed and measures and cells[-1] == "crc32"):
+            raise FileFormatError(self.path, "not an evaluation log of these parameters")
+        return measures
 
     def read(self) -> list[LoggedEvaluation]:
         """Every intact evaluation; a damaged *last* line is dropped (and the file cut back
@@ -76,20 +97,21 @@ class EvaluationLog:
 
     def _parse(self, line: str) -> LoggedEvaluation | None:
         cells = line.split(",")
-        if len(cells) != 6 + len(self.names):
+        if len(cells) != 5 + len(self.names) + len(self.extra_names):
             return None
         body, crc = ",".join(cells[:-1]), cells[-1]
         if _crc(body) != crc:
             return None
         try:
             values = [float(c) for c in cells[3:-1]]
+            d = len(self.names)
             return LoggedEvaluation(
                 int(cells[0]),
                 cells[1],
                 int(cells[2]),
-                np.array(values[:-2]),
-                values[-2],
-                values[-1],
+                np.array(values[:d]),
+                values[d],
+                dict(zip(self.extra_names, values[d + 1 :], strict=True)),
             )
         except ValueError:
             return None
@@ -103,7 +125,8 @@ class EvaluationLog:
             for row in rows:
                 cells = [str(row.index), row.phase, str(row.seed)]
                 cells += [repr(float(v)) for v in row.params]
-                cells += [repr(float(row.error)), repr(float(row.rms_deg))]
+                cells.append(repr(float(row.error)))
+                cells += [repr(float(row.extras[name])) for name in self.extra_names]
                 body = ",".join(cells)
                 handle.write(f"{body},{_crc(body)}\n")
                 handle.flush()

@@ -19,6 +19,9 @@ from typing import Any
 import numpy as np
 
 from myodrive.errors import ParameterError
+from myodrive.fitting.base import Bounds
+from myodrive.fitting.methods import make_optimizer
+from myodrive.fitting.report import figure_search
 from myodrive.insect import figures
 from myodrive.insect.data import InsectData, default_data
 from myodrive.insect.plant import SimulatedRobot
@@ -52,9 +55,6 @@ def run_search(
 ) -> SearchResult:
     """Evaluate ``start``, then let ``optimizer`` (:mod:`myodrive.fitting`) spend the rest
     of ``budget``; every evaluation is kept in order."""
-    from myodrive.fitting.base import Bounds
-    from myodrive.fitting.methods import make_optimizer
-
     if budget < 1:
         raise ParameterError("budget must be >= 1")
     space = plant.space
@@ -132,10 +132,11 @@ def write_figures(
         f"animal vs robot, {plant.reference_name} reference",
     )
     if result is not None:
-        figures.figure_search(
+        figure_search(
             result.errors,
             out / "search.png",
             title=f"{DEFAULT_OPTIMIZER} search, {plant.reference_name} reference",
+            ylabel="error [deg^2]",
         )
     return figures.full_duty_share(data, evaluation, index=last)
 

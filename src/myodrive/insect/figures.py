@@ -1,18 +1,17 @@
 """Figures like the insect paper's: Fig. 4 (the transform's signals), Fig. 5b/6b (animal vs
-robot angle, first and best parameters), Fig. 5a/6a (error per evaluation) and Fig. 7
-(depressor inlet duty against EMG and angle). Times are robot time [s] from the start of
-the scored (second) playing."""
+robot angle, first and best parameters) and Fig. 7 (depressor inlet duty against EMG and
+angle); Fig. 5a/6a (error per evaluation) is :func:`myodrive.fitting.report.figure_search`.
+Times are robot time [s] from the start of the scored (second) playing."""
 
 from __future__ import annotations
 
-from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
 
 from myodrive.figure import subplots
+from myodrive.fitting.objective import Scored
 from myodrive.insect.data import TICKS_PER_SAMPLE, InsectData
-from myodrive.insect.plant import Evaluation
 from myodrive.recording import FloatArray
 
 
@@ -31,7 +30,7 @@ def _sample_time(data: InsectData) -> FloatArray:
 
 
 def _window(
-    data: InsectData, evaluation: Evaluation, index: int, window_s: tuple[float, float]
+    data: InsectData, evaluation: Scored, index: int, window_s: tuple[float, float]
 ) -> tuple[dict[str, FloatArray], FloatArray, np.ndarray, FloatArray, np.ndarray]:
     """Scored-playing traces of one evaluation, tick and sample times [s], and the masks
     selecting ``window_s``."""
@@ -45,7 +44,7 @@ def _window(
 
 def figure_transform(
     data: InsectData,
-    evaluation: Evaluation,
+    evaluation: Scored,
     reference: FloatArray,
     out: Path,
     window_s: tuple[float, float] = (0.0, 4.0),
@@ -97,30 +96,9 @@ def figure_angles(
     return out
 
 
-def figure_search(
-    errors: Sequence[float], out: Path, restarts: Sequence[int] = (), title: str = "search"
-) -> Path:
-    """Fig. 5a / 6a: error of every evaluation and the best so far; restarts marked."""
-    values = np.asarray(errors, dtype=float)
-    fig, axis = subplots(figsize=(8, 4))
-    axis.plot(np.arange(values.size), values, ".", ms=3, label="evaluation")
-    axis.plot(np.arange(values.size), np.minimum.accumulate(values), lw=1.2, label="best so far")
-    for r in restarts:
-        axis.axvline(r, color="0.5", ls="--", lw=0.8)
-    axis.set_yscale("log")
-    axis.set_xlabel("evaluation")
-    axis.set_ylabel("error [deg^2]")
-    axis.grid(alpha=0.3, which="both")
-    axis.legend(fontsize=8)
-    axis.set_title(title)
-    fig.tight_layout()
-    fig.savefig(out, dpi=110)
-    return out
-
-
 def figure_duty(
     data: InsectData,
-    evaluation: Evaluation,
+    evaluation: Scored,
     reference: FloatArray,
     out: Path,
     window_s: tuple[float, float] = (4.5, 7.0),
@@ -146,7 +124,7 @@ def figure_duty(
     return out
 
 
-def full_duty_share(data: InsectData, evaluation: Evaluation, index: int = 0) -> float:
+def full_duty_share(data: InsectData, evaluation: Scored, index: int = 0) -> float:
     """Share of active PWM periods (any inlet duty > 0) whose duty reached 100 %, both
     muscles, scored playing: near 1 means "essentially one pulse per EMG spike"."""
     shares = []

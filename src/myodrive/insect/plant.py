@@ -1,15 +1,18 @@
-"""The plant interface every evaluation goes through, and the simulated Robot V joint.
+"""The simulated Robot V joint, the plant every evaluation goes through.
 
 A plant takes a batch of parameter vectors and returns their errors and, on request, their
 trajectories: the interface a real robot (or a process serving one) would implement. One
 evaluation is the seed's value function (§II.E): a short diagnostic, then the data played
-twice, the error on the second playing.
+twice, the error on the second playing. The simulated robot is a fitting objective
+(:class:`myodrive.fitting.objective.Objective`): its error is logged as ``error_deg2``,
+with the extra ``rms_deg``.
 """
 
 from __future__ import annotations
 
+import hashlib
 from dataclasses import dataclass, field
-from typing import Protocol
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -86,21 +89,15 @@ class Evaluation:
     n_samples: int
     trajectories: dict[str, FloatArray] = field(default_factory=dict)
 
-
-class Plant(Protocol):
-    """What an optimiser needs from a robot, simulated or real."""
-
-    space: ParameterSpace
-
-    def evaluate(
-        self, vectors: FloatArray, *, trajectories: bool = False, seeds: ArrayLike | None = None
-    ) -> Evaluation:
-        """Run the value function for each row of ``vectors`` (B, d)."""
-        ...
+    @property
+    def extras(self) -> dict[str, FloatArray]:
+        """The extra measures of a fitting objective: ``rms_deg``."""
+        return {"rms_deg": self.rms_deg}
 
 
 class SimulatedRobot:
-    """The simulated Robot V CTr joint behind the :class:`Plant` interface.
+    """The simulated Robot V CTr joint, a fitting objective
+    (:class:`~myodrive.fitting.objective.Objective`).
 
     Parameters
     ----------
@@ -122,6 +119,10 @@ class SimulatedRobot:
     pulse_max_s
         Pulse-per-spike: longest pulse [s].
     """
+
+    OBJECTIVE = "insect-ctr"
+    error_name = "error_deg2"
+    extra_names = ("rms_deg",)
 
     def __init__(
         self,
@@ -156,6 +157,41 @@ class SimulatedRobot:
         self._packed = self.robot.packed()
         self._rng = np.random.default_rng(seed)
         self.evaluations = 0
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        """Parameter names of the transform."""
+        return self.space.names
+
+    @property
+    def lower(self) -> FloatArray:
+        """Lower bounds of the parameters."""
+        return self.space.lower
+
+    @property
+    def upper(self) -> FloatArray:
+        """Upper bounds of the parameters."""
+        return self.space.upper
+
+    @property
+    def start(self) -> FloatArray:
+        """The hand-chosen start point."""
+        return self.space.initial
+
+    def describe(self) -> dict[str, Any]:
+        """Identity: transform, reference, noise, and a SHA-256 of every number an
+        evaluation reads besides the parameters and the seed (data, reference, settings,
+        robot)."""
+        digest = hashlib.sha256()
+        for part in (self.emg, self.reference, self.diagnostic, self.settings, self._packed):
+            digest.update(np.ascontiguousarray(part, dtype=np.float64).tobytes())
+        return {
+            "objective": self.OBJECTIVE,
+            "transform": self.space.kind,
+            "reference": self.reference_name,
+            "noise": self.noise,
+            "sha256": digest.hexdigest(),
+        }
 
     @property
     def n_ticks(self) -> int:
