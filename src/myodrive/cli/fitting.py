@@ -1,5 +1,5 @@
-"""``myodrive fit``, ``serve`` and ``report``: the insect paper's protocol with any
-optimiser."""
+"""``myodrive fit``, ``fit-gains``, ``serve`` and ``report``: the insect paper's protocol with
+any optimiser, on the insect's transform or the knee orthosis's control gains."""
 
 from __future__ import annotations
 
@@ -166,6 +166,64 @@ def _run(
     return summary
 
 
+def fit_gains(
+    out: Annotated[Path, typer.Option("--out", help="Run folder (log, trajectories, figures).")],
+    optimizer: Annotated[
+        str, typer.Option(help="cma, smd, nelder-mead, powell, tpe, random.")
+    ] = "cma",
+    budget: Annotated[
+        int, typer.Option(help="Evaluations for the optimiser (after warm-up).")
+    ] = 60,
+    seed: Annotated[int, typer.Option(help="Seed of the runs' noise and the optimiser.")] = 0,
+    iterations: Annotated[int, typer.Option(help="SMD: most iterations.")] = 15,
+    task: Annotated[str, typer.Option(help="step (climb one step) or extension.")] = "step",
+    support: Annotated[float, typer.Option(help="Support level S_ampl, 0-2.")] = 1.0,
+    duration: Annotated[float, typer.Option(help="Simulated time of each run [s].")] = 2.0,
+    remote: Annotated[
+        str | None, typer.Option("--remote", help="HOST:PORT of a plant server.")
+    ] = None,
+    token_file: Annotated[
+        Path | None,
+        typer.Option(
+            "--token-file", help="Shared secret of the plant server (else $MYODRIVE_PLANT_TOKEN)."
+        ),
+    ] = None,
+    resume: Annotated[bool, typer.Option("--resume", help="Continue the run in --out.")] = False,
+    as_json: Annotated[bool, typer.Option("--json", help="Print the summary as JSON.")] = False,
+) -> None:
+    """The knee orthosis's Direct Force Control gains (torque loop and speed filter time
+    constants) fitted on the simulated wearer to the least mean squared torque tracking
+    error, with the protocol of ``myodrive fit``."""
+    from myodrive.exo.gains import GainSettings, run_fit, write_report
+
+    settings = GainSettings(
+        optimizer=optimizer,
+        budget=budget,
+        seed=seed,
+        iterations=iterations,
+        task=task,
+        support=support,
+        duration_s=duration,
+    )
+    summary = _run(
+        run_fit,
+        write_report,
+        out,
+        settings,
+        unit="N^2 m^2",
+        resume=resume,
+        remote=remote,
+        token_file=token_file,
+        as_json=as_json,
+    )
+    if summary is not None:
+        console.print(
+            f"{summary['optimizer']}: rms tracking {summary['rms_tracking_nm_initial']:.3g} -> "
+            f"{summary['rms_tracking_nm_best']:.3g} N m in {summary['evaluations']} evaluations "
+            f"({summary['evaluations_this_run']} this run); files and figures in {out}"
+        )
+
+
 def parse_address(text: str) -> tuple[str, int]:
     """HOST:PORT -> (host, port), refusing anything else."""
     host, _, port = text.rpartition(":")
@@ -179,11 +237,17 @@ def serve(
         str, typer.Option(help="Address to listen on (loopback by default).")
     ] = "127.0.0.1",
     port: Annotated[int, typer.Option(help="TCP port.")] = 8765,
-    reference: Annotated[str, typer.Option(help="full or quarter.")] = "quarter",
+    objective: Annotated[
+        str, typer.Option(help="insect-ctr (the robot's transform) or exo-dfc (knee gains).")
+    ] = "insect-ctr",
+    reference: Annotated[str, typer.Option(help="insect-ctr: full or quarter.")] = "quarter",
     transform: Annotated[
-        str, typer.Option(help="standard, pulse or dynamic-exhaust.")
+        str, typer.Option(help="insect-ctr: standard, pulse or dynamic-exhaust.")
     ] = "standard",
-    noise: Annotated[str, typer.Option(help="on or off.")] = "on",
+    noise: Annotated[str, typer.Option(help="insect-ctr: on or off.")] = "on",
+    task: Annotated[str, typer.Option(help="exo-dfc: step or extension.")] = "step",
+    support: Annotated[float, typer.Option(help="exo-dfc: support level S_ampl, 0-2.")] = 1.0,
+    duration: Annotated[float, typer.Option(help="exo-dfc: simulated time of a run [s].")] = 2.0,
     token_file: Annotated[
         Path | None,
         typer.Option(
@@ -197,11 +261,13 @@ def serve(
     ] = 60.0,
     max_connections: Annotated[int, typer.Option(help="Connections served at once.")] = 32,
 ) -> None:
-    """Serve the simulated robot to ``myodrive fit --remote HOST:PORT`` until interrupted."""
+    """Serve the simulated robot to ``myodrive fit --remote HOST:PORT`` (or the knee's gains
+    to ``myodrive fit-gains --remote HOST:PORT``) until interrupted."""
+    from myodrive.fitting.objective import Objective
     from myodrive.fitting.remote import PlantServer, ServerLimits, load_token
-    from myodrive.insect.data import default_data
-    from myodrive.insect.plant import SimulatedRobot
 
+    if objective not in ("insect-ctr", "exo-dfc"):
+        raise ParameterError(f"--objective must be insect-ctr or exo-dfc, got {objective!r}")
     if transform not in TRANSFORMS or noise not in ("on", "off"):
         raise ParameterError("--transform or --noise out of range")
     token = load_token(token_file)
@@ -213,14 +279,24 @@ def serve(
             f"warning: serving on {host} without a token: any local user can run evaluations "
             "(--token-file or $MYODRIVE_PLANT_TOKEN)"
         )
-    plant = SimulatedRobot(
-        default_data(),
-        reference=reference,
-        kind=TRANSFORMS[transform],  # type: ignore[arg-type]
-        noise=noise == "on",
-    )
+    plant: Objective
+    if objective == "exo-dfc":
+        from myodrive.exo.gains import KneeGains
+
+        plant, what = KneeGains(task, support, duration), "the knee's DFC gains"
+    else:
+        from myodrive.insect.data import default_data
+        from myodrive.insect.plant import SimulatedRobot
+
+        plant = SimulatedRobot(
+            default_data(),
+            reference=reference,
+            kind=TRANSFORMS[transform],  # type: ignore[arg-type]
+            noise=noise == "on",
+        )
+        what = "the simulated robot"
     with PlantServer(plant, host, port, token=token, limits=limits) as server:
-        console.print(f"serving the simulated robot on {host}:{server.address[1]} (Ctrl-C stops)")
+        console.print(f"serving {what} on {host}:{server.address[1]} (Ctrl-C stops)")
         try:
             server.serve_forever()
         except KeyboardInterrupt:
@@ -228,7 +304,7 @@ def serve(
 
 
 def report(
-    run: Annotated[Path, typer.Argument(help="A folder written by myodrive fit.")],
+    run: Annotated[Path, typer.Argument(help="A folder written by myodrive fit or fit-gains.")],
 ) -> None:
     """Rebuild a run's figures from its saved files alone."""
     from myodrive.fitting.settings import saved_objective
@@ -236,6 +312,8 @@ def report(
     name = saved_objective(run)
     if name in (None, "insect-ctr"):
         from myodrive.insect.fit import write_report
+    elif name == "exo-dfc":
+        from myodrive.exo.gains import write_report
     else:
         from myodrive.fitting.report import write_report
     for path in write_report(run):

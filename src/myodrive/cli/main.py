@@ -1,5 +1,5 @@
-"""``myodrive`` commands: info, convert, preprocess, plot, demo, simulate, fit, report,
-serve, calibrate, predict, exo, dhbm-validate.
+"""``myodrive`` commands: info, convert, preprocess, plot, demo, simulate, fit, fit-gains,
+report, serve, calibrate, predict, exo, dhbm-validate.
 
 A user error (missing or unreadable file, malformed content, unknown format, bad
 option) prints one line naming the file and the problem and exits with code 2;
@@ -155,13 +155,14 @@ def plot(
 
 
 from myodrive.cli.exo import dhbm_validate, exo  # noqa: E402
-from myodrive.cli.fitting import fit, report, serve  # noqa: E402
+from myodrive.cli.fitting import fit, fit_gains, report, serve  # noqa: E402
 from myodrive.cli.insect import demo, simulate  # noqa: E402
 from myodrive.cli.myo import calibrate, predict  # noqa: E402
 
 app.command()(demo)
 app.command()(simulate)
 app.command()(fit)
+app.command(name="fit-gains")(fit_gains)
 app.command()(report)
 app.command()(serve)
 app.command()(calibrate)
