@@ -1,15 +1,21 @@
-"""``myodrive fit`` and ``myodrive report``: the paper's protocol with any optimiser."""
+"""``myodrive fit``, ``fit-gains``, ``serve`` and ``report``: the insect paper's protocol with
+any optimiser, on the insect's transform or the knee orthosis's control gains."""
 
 from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 from rich.console import Console
 
 from myodrive.errors import ParameterError
+
+if TYPE_CHECKING:
+    from collections.abc import Callable
+
+    from myodrive.fitting.settings import RunSettings
 
 console = Console(stderr=True)
 TRANSFORMS = {
@@ -71,18 +77,7 @@ def fit(
 ) -> None:
     """The paper's protocol: diagnostic, 10 warm-up evaluations, the optimiser, diagnostic
     again; every evaluation logged durably so --resume continues after a crash."""
-    from rich.progress import (
-        BarColumn,
-        MofNCompleteColumn,
-        Progress,
-        TextColumn,
-        TimeElapsedColumn,
-        TimeRemainingColumn,
-    )
-
-    from myodrive.fitting.protocol import WARMUP, FitSettings, run_fit
-    from myodrive.fitting.remote import load_token
-    from myodrive.fitting.report import write_report
+    from myodrive.insect.fit import FitSettings, run_fit, write_report
 
     if transform not in TRANSFORMS:
         raise ParameterError(f"--transform must be one of {sorted(TRANSFORMS)}, got {transform!r}")
@@ -98,10 +93,55 @@ def fit(
         levator=levator or "",
         depressor=depressor or "",
     )
+    summary = _run(
+        run_fit,
+        write_report,
+        out,
+        settings,
+        unit="deg^2",
+        resume=resume,
+        remote=remote,
+        token_file=token_file,
+        as_json=as_json,
+    )
+    if summary is not None:
+        console.print(
+            f"{summary['optimizer']}: rms {summary['rms_deg_initial']:.2f} -> "
+            f"{summary['rms_deg_best']:.2f} deg in {summary['evaluations']} evaluations "
+            f"({summary['evaluations_this_run']} this run); files and figures in {out}"
+        )
+
+
+def _run(
+    run_fit: Callable[..., dict[str, Any]],
+    write_report: Callable[[Path], list[Path]],
+    out: Path,
+    settings: RunSettings,
+    *,
+    unit: str,
+    resume: bool,
+    remote: str | None,
+    token_file: Path | None,
+    as_json: bool,
+) -> dict[str, Any] | None:
+    """A run of ``run_fit`` with a progress bar (best error in ``unit``), then its
+    figures; prints the summary with ``as_json`` and returns None, else returns it."""
+    from rich.progress import (
+        BarColumn,
+        MofNCompleteColumn,
+        Progress,
+        TextColumn,
+        TimeElapsedColumn,
+        TimeRemainingColumn,
+    )
+
+    from myodrive.fitting.protocol import WARMUP
+    from myodrive.fitting.remote import load_token
+
     settings.check()
     address = parse_address(remote) if remote else None
     token = load_token(token_file) if remote else None
-    total = WARMUP + 2 + budget
+    total = WARMUP + 2 + settings.budget
     columns = (
         TextColumn("{task.description}"),
         BarColumn(),
@@ -111,28 +151,77 @@ def fit(
         TimeRemainingColumn(),
     )
     with Progress(*columns, console=console, disable=as_json) as bar:
-        task = bar.add_task(f"{optimizer} fit", total=total, best="-")
+        task = bar.add_task(f"{settings.optimizer} fit", total=total, best="-")
 
         def report(done: int, best: float) -> None:
-            bar.update(task, completed=min(done, total), best=f"{best:.4g} deg^2")
+            bar.update(task, completed=min(done, total), best=f"{best:.4g} {unit}")
 
         summary = run_fit(
-            out,
-            settings,
-            resume=resume,
-            progress=report,
-            remote=address,
-            token=token,
+            out, settings, resume=resume, progress=report, remote=address, token=token
         )
     write_report(out)
     if as_json:
         print(json.dumps(summary))
-        return
-    console.print(
-        f"{summary['optimizer']}: rms {summary['rms_deg_initial']:.2f} -> "
-        f"{summary['rms_deg_best']:.2f} deg in {summary['evaluations']} evaluations "
-        f"({summary['evaluations_this_run']} this run); files and figures in {out}"
+        return None
+    return summary
+
+
+def fit_gains(
+    out: Annotated[Path, typer.Option("--out", help="Run folder (log, trajectories, figures).")],
+    optimizer: Annotated[
+        str, typer.Option(help="cma, smd, nelder-mead, powell, tpe, random.")
+    ] = "cma",
+    budget: Annotated[
+        int, typer.Option(help="Evaluations for the optimiser (after warm-up).")
+    ] = 60,
+    seed: Annotated[int, typer.Option(help="Seed of the runs' noise and the optimiser.")] = 0,
+    iterations: Annotated[int, typer.Option(help="SMD: most iterations.")] = 15,
+    task: Annotated[str, typer.Option(help="step (climb one step) or extension.")] = "step",
+    support: Annotated[float, typer.Option(help="Support level S_ampl, 0-2.")] = 1.0,
+    duration: Annotated[float, typer.Option(help="Simulated time of each run [s].")] = 2.0,
+    remote: Annotated[
+        str | None, typer.Option("--remote", help="HOST:PORT of a plant server.")
+    ] = None,
+    token_file: Annotated[
+        Path | None,
+        typer.Option(
+            "--token-file", help="Shared secret of the plant server (else $MYODRIVE_PLANT_TOKEN)."
+        ),
+    ] = None,
+    resume: Annotated[bool, typer.Option("--resume", help="Continue the run in --out.")] = False,
+    as_json: Annotated[bool, typer.Option("--json", help="Print the summary as JSON.")] = False,
+) -> None:
+    """The knee orthosis's Direct Force Control gains (torque loop and speed filter time
+    constants) fitted on the simulated wearer to the least mean squared torque tracking
+    error, with the protocol of ``myodrive fit``."""
+    from myodrive.exo.gains import GainSettings, run_fit, write_report
+
+    settings = GainSettings(
+        optimizer=optimizer,
+        budget=budget,
+        seed=seed,
+        iterations=iterations,
+        task=task,
+        support=support,
+        duration_s=duration,
     )
+    summary = _run(
+        run_fit,
+        write_report,
+        out,
+        settings,
+        unit="N^2 m^2",
+        resume=resume,
+        remote=remote,
+        token_file=token_file,
+        as_json=as_json,
+    )
+    if summary is not None:
+        console.print(
+            f"{summary['optimizer']}: rms tracking {summary['rms_tracking_nm_initial']:.3g} -> "
+            f"{summary['rms_tracking_nm_best']:.3g} N m in {summary['evaluations']} evaluations "
+            f"({summary['evaluations_this_run']} this run); files and figures in {out}"
+        )
 
 
 def parse_address(text: str) -> tuple[str, int]:
@@ -148,11 +237,17 @@ def serve(
         str, typer.Option(help="Address to listen on (loopback by default).")
     ] = "127.0.0.1",
     port: Annotated[int, typer.Option(help="TCP port.")] = 8765,
-    reference: Annotated[str, typer.Option(help="full or quarter.")] = "quarter",
+    objective: Annotated[
+        str, typer.Option(help="insect-ctr (the robot's transform) or exo-dfc (knee gains).")
+    ] = "insect-ctr",
+    reference: Annotated[str, typer.Option(help="insect-ctr: full or quarter.")] = "quarter",
     transform: Annotated[
-        str, typer.Option(help="standard, pulse or dynamic-exhaust.")
+        str, typer.Option(help="insect-ctr: standard, pulse or dynamic-exhaust.")
     ] = "standard",
-    noise: Annotated[str, typer.Option(help="on or off.")] = "on",
+    noise: Annotated[str, typer.Option(help="insect-ctr: on or off.")] = "on",
+    task: Annotated[str, typer.Option(help="exo-dfc: step or extension.")] = "step",
+    support: Annotated[float, typer.Option(help="exo-dfc: support level S_ampl, 0-2.")] = 1.0,
+    duration: Annotated[float, typer.Option(help="exo-dfc: simulated time of a run [s].")] = 2.0,
     token_file: Annotated[
         Path | None,
         typer.Option(
@@ -166,11 +261,13 @@ def serve(
     ] = 60.0,
     max_connections: Annotated[int, typer.Option(help="Connections served at once.")] = 32,
 ) -> None:
-    """Serve the simulated robot to ``myodrive fit --remote HOST:PORT`` until interrupted."""
+    """Serve the simulated robot to ``myodrive fit --remote HOST:PORT`` (or the knee's gains
+    to ``myodrive fit-gains --remote HOST:PORT``) until interrupted."""
+    from myodrive.fitting.objective import Objective
     from myodrive.fitting.remote import PlantServer, ServerLimits, load_token
-    from myodrive.insect.data import default_data
-    from myodrive.insect.plant import SimulatedRobot
 
+    if objective not in ("insect-ctr", "exo-dfc"):
+        raise ParameterError(f"--objective must be insect-ctr or exo-dfc, got {objective!r}")
     if transform not in TRANSFORMS or noise not in ("on", "off"):
         raise ParameterError("--transform or --noise out of range")
     token = load_token(token_file)
@@ -182,23 +279,42 @@ def serve(
             f"warning: serving on {host} without a token: any local user can run evaluations "
             "(--token-file or $MYODRIVE_PLANT_TOKEN)"
         )
-    plant = SimulatedRobot(
-        default_data(),
-        reference=reference,
-        kind=TRANSFORMS[transform],  # type: ignore[arg-type]
-        noise=noise == "on",
-    )
+    plant: Objective
+    if objective == "exo-dfc":
+        from myodrive.exo.gains import KneeGains
+
+        plant, what = KneeGains(task, support, duration), "the knee's DFC gains"
+    else:
+        from myodrive.insect.data import default_data
+        from myodrive.insect.plant import SimulatedRobot
+
+        plant = SimulatedRobot(
+            default_data(),
+            reference=reference,
+            kind=TRANSFORMS[transform],  # type: ignore[arg-type]
+            noise=noise == "on",
+        )
+        what = "the simulated robot"
     with PlantServer(plant, host, port, token=token, limits=limits) as server:
-        console.print(f"serving the simulated robot on {host}:{server.address[1]} (Ctrl-C stops)")
+        console.print(f"serving {what} on {host}:{server.address[1]} (Ctrl-C stops)")
         try:
             server.serve_forever()
         except KeyboardInterrupt:
             console.print(f"stopped after {server.evaluations} evaluations")
 
 
-def report(run: Annotated[Path, typer.Argument(help="A folder written by myodrive fit.")]) -> None:
+def report(
+    run: Annotated[Path, typer.Argument(help="A folder written by myodrive fit or fit-gains.")],
+) -> None:
     """Rebuild a run's figures from its saved files alone."""
-    from myodrive.fitting.report import write_report
+    from myodrive.fitting.settings import saved_objective
 
+    name = saved_objective(run)
+    if name in (None, "insect-ctr"):
+        from myodrive.insect.fit import write_report
+    elif name == "exo-dfc":
+        from myodrive.exo.gains import write_report
+    else:
+        from myodrive.fitting.report import write_report
     for path in write_report(run):
         console.print(f"wrote {path}")
