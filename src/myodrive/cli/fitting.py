@@ -62,7 +62,7 @@ def fit(
         int, typer.Option(help="Evaluations for the optimiser (after warm-up).")
     ] = 220,
     seed: Annotated[int, typer.Option(help="Seed of the noise and the optimiser.")] = 0,
-    iterations: Annotated[int, typer.Option(help="SMD: most iterations (the paper: 15).")] = 15,
+    iterations: Annotated[int, typer.Option(help="SMD: most iterations (Rutter et al.: 15).")] = 15,
     remote: Annotated[
         str | None, typer.Option("--remote", help="HOST:PORT of a plant server.")
     ] = None,
@@ -75,7 +75,7 @@ def fit(
     resume: Annotated[bool, typer.Option("--resume", help="Continue the run in --out.")] = False,
     as_json: Annotated[bool, typer.Option("--json", help="Print the summary as JSON.")] = False,
 ) -> None:
-    """The paper's protocol: diagnostic, 10 warm-up evaluations, the optimiser, diagnostic
+    """Rutter et al.'s protocol: diagnostic, 10 warm-up evaluations, the optimiser, diagnostic
     again; every evaluation logged durably so --resume continues after a crash."""
     from myodrive.insect.fit import FitSettings, run_fit, write_report
 

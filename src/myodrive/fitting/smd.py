@@ -6,7 +6,7 @@ Per iteration, in the unit box:
 
 1. gradient by forward differences: E at p and at the d points p + d_j e_j
    (g_j = (E(p + d_j e_j) - E(p)) / d_j);
-2. Hessian times v from the difference of gradients (the paper's eq. 1):
+2. Hessian times v from the difference of gradients ([rutter-insect]'s eq. 1):
    Hv = (g(p + r v) - g(p)) / r, another d + 1 evaluations at p + r v;
 3. SMD's updates: gains eta <- eta * max(1/2, 1 - mu g v); step dp = -eta g;
    v <- lambda v - eta (g + lambda Hv);
@@ -16,11 +16,11 @@ Per iteration, in the unit box:
 5. extension 2: when the best error has improved by less than ``tol`` (relative) for
    ``patience`` iterations, restart from a new random point to look for another minimum.
 
-Choices the paper leaves open, documented here: the unit-box scaling; the error scaled by
+Choices [rutter-insect] leaves open, documented here: the unit-box scaling; the error scaled by
 its first value (so mu and eta need no units); perturbations d_j = 0.1 (10 % of each range,
-the paper's "large with respect to the parameters" to rise above the noise); r = 0.05
+[rutter-insect]'s "large with respect to the parameters" to rise above the noise); r = 0.05
 (||v|| is clipped to 1 so r v stays a small move); eta0 = 0.005 (stable: steps mostly below
-d_j, as the paper found), mu = 0.05, lambda = 0.99;
+d_j, as [rutter-insect] found), mu = 0.05, lambda = 0.99;
 points leaving the box are clipped, and a perturbation that would leave it is flipped.
 """
 
@@ -35,7 +35,7 @@ from myodrive.recording import FloatArray
 
 
 class SMD(Optimizer):
-    """The paper's extended SMD (see the module documentation).
+    """[rutter-insect]'s extended SMD (see the module documentation).
 
     Parameters
     ----------
@@ -46,14 +46,14 @@ class SMD(Optimizer):
     eta, mu, lam
         Initial gain, meta-gain, and SMD's lambda.
     extended
-        Apply the paper's extension 1 (linear search where SMD's step is below d_j).
+        Apply [rutter-insect]'s extension 1 (linear search where SMD's step is below d_j).
     restart
         Apply extension 2 (restart on convergence).
     tol, patience
         Convergence: relative improvement of the best error below ``tol`` for ``patience``
         iterations.
     max_iterations
-        Stop after this many iterations (the paper's protocol: 15); None runs to the budget.
+        Stop after this many iterations ([rutter-insect]'s protocol: 15); None runs to the budget.
     """
 
     name = "smd"

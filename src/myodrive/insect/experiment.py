@@ -1,9 +1,9 @@
 """The main job: build the default data, evaluate the hand-chosen start point, run a short
-bounded search, and write the paper's figures and a summary.
+bounded search, and write [rutter-insect]'s figures and a summary.
 
 The search is the default optimiser of :mod:`myodrive.fitting` (CMA-ES, which needed a
 fifth of extended SMD's evaluations to reach its error on this plant; BENCHMARKS.md),
-evaluated in batches through the batch kernel. ``myodrive fit`` runs the paper's full
+evaluated in batches through the batch kernel. ``myodrive fit`` runs [rutter-insect]'s full
 protocol with any optimiser.
 """
 

@@ -67,7 +67,7 @@ class FitSettings(RunSettings):
 def load_data(settings: FitSettings) -> InsectData:
     """The built-in data, or the user's files (:func:`myodrive.insect.source.load_animal`:
     levator and depressor EMG by label, the angle from the same or another file, units
-    converted) run through the paper's preprocessing."""
+    converted) run through [rutter-insect]'s preprocessing."""
     if settings.data == BUILTIN:
         return default_data()
     emg, angle = load_animal(
@@ -94,7 +94,7 @@ def step_maxima_differences(
     reference: FloatArray, robot: FloatArray, steps: int = 7
 ) -> list[float]:
     """|max(animal) - max(robot)| [deg] in each of ``steps`` equal parts of the scored
-    playing (one step cycle each): how well the angle maxima are matched (the seed, §IV)."""
+    playing (one step cycle each): how well the angle maxima are matched ([rutter-insect], §IV)."""
     parts = np.array_split(np.arange(reference.size), steps)
     return [float(abs(reference[i].max() - robot[i].max())) for i in parts]
 

@@ -2,7 +2,7 @@
 
 A plant takes a batch of parameter vectors and returns their errors and, on request, their
 trajectories: the interface a real robot (or a process serving one) would implement. One
-evaluation is the seed's value function (§II.E): a short diagnostic, then the data played
+evaluation is [rutter-insect]'s value function (§II.E): a short diagnostic, then the data played
 twice, the error on the second playing. The simulated robot is a fitting objective
 (:class:`myodrive.fitting.objective.Objective`): its error is logged as ``error_deg2``,
 with the extra ``rms_deg``.
@@ -60,7 +60,8 @@ def diagnostic_schedule() -> tuple[FloatArray, FloatArray]:
 def spike_thresholds(data: InsectData, fraction: float = 0.3) -> tuple[float, float]:
     """Pulse-per-spike thresholds [mV]: ``fraction`` of each channel's spike amplitude (the
     99.5th percentile of |EMG|). This lies above the antagonist's crosstalk (about 12 % of
-    its spikes) and the low-level pre-burst episodes, so they open no valve (the seed, §IV)."""
+    its spikes) and the low-level pre-burst episodes, so they open no valve
+    ([rutter-insect], §IV)."""
     if not 0 < fraction < 1:
         raise ParameterError(f"threshold fraction must lie in (0, 1), got {fraction}")
     amplitude = np.percentile(np.abs(data.emg.data), 99.5, axis=1)
@@ -180,7 +181,7 @@ class SimulatedRobot:
 
     def describe(self) -> dict[str, Any]:
         """Identity: transform, reference, noise, and a SHA-256 of every number an
-        evaluation reads besides the parameters and the seed (data, reference, settings,
+        evaluation reads besides the parameters and [rutter-insect] (data, reference, settings,
         robot)."""
         digest = hashlib.sha256()
         for part in (self.emg, self.reference, self.diagnostic, self.settings, self._packed):
