@@ -261,3 +261,11 @@ def test_the_controller_alone_reacts_to_a_failed_sensor_in_the_file():
     np.testing.assert_array_equal(out["guard.speed_command_m_s"], run["command_m_per_s"])
     with pytest.raises(LengthMismatchError):
         run_controller({**samples, "hall_deg": samples["hall_deg"][:-1]}, setup)
+
+
+def test_the_block_diagram_is_drawn_for_both_knee_systems(tmp_path):
+    from myodrive.blocks.picture import draw
+
+    for method in ("dfc", "dhbm"):
+        path = draw(Setup(method=method).system(), tmp_path / f"{method}.png")
+        assert path.stat().st_size > 20_000

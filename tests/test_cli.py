@@ -97,7 +97,7 @@ def test_plot_writes_a_png(tmp_path, capsys):
             "no such pipeline",
         ),
         (["exo", "--out", "o", "--support", "7"], "support 7.0"),
-        (["exo", "--out", "o", "--task", "run"], "--task must be step or extension"),
+        (["exo", "--out", "o", "--task", "run"], "task run: Input should be 'step' or 'extension'"),
         (["exo", "--out", "o", "--fault", "force-nan@soon"], "KIND@SECONDS"),
         (["exo", "--out", "o", "--fault", "force-nan@inf"], "must be finite and >= 0"),
         (["exo", "--out", "o", "--fault", "angle-nan@nan"], "must be finite and >= 0"),
@@ -106,8 +106,14 @@ def test_plot_writes_a_png(tmp_path, capsys):
         (["exo", "--out", "o", "--fault", "hall-nan@1"], "unknown fault 'hall-nan'"),
         (["exo", "--out", "o", "--calibration", "nope.json"], "no such calibration file"),
         (["dhbm-validate", "nowhere"], "nowhere: no such folder"),
-        (["exo", "--out", "o", "--seed", "-1"], "seed must be >= 0"),
-        (["exo", "--out", "o", "--duration", "1e9"], "duration must be in"),
+        (
+            ["exo", "--out", "o", "--seed", "-1"],
+            "seed -1: Input should be greater than or equal to 0",
+        ),
+        (
+            ["exo", "--out", "o", "--duration", "1e9"],
+            "duration_s 1000000000.0: Input should be less",
+        ),
         (["exo", "--out", "o", "--support", "nan"], "support nan"),
     ],
 )

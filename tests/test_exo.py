@@ -14,6 +14,7 @@ from myodrive.exo import laws
 from myodrive.exo.experiment import run_experiment
 from myodrive.exo.params import ControlParams, OrthosisParams, WearerParams
 from myodrive.exo.runner import Fault, Setup, Stream, simulate
+from myodrive.exo.settings import ExperimentSettings
 from myodrive.myo.force import force, inverse_force
 
 
@@ -108,7 +109,7 @@ def test_streaming_runner_equals_the_batch_run():
 
 @pytest.fixture(scope="module")
 def step_experiment(tmp_path_factory):
-    return run_experiment(tmp_path_factory.mktemp("exo"), task="step", support=1.0)
+    return run_experiment(tmp_path_factory.mktemp("exo"), ExperimentSettings(task="step"))
 
 
 def test_support_lowers_the_emg_torque_and_keeps_the_motion(step_experiment):
@@ -291,7 +292,7 @@ def test_bad_setups_are_refused():
     with pytest.raises(ValueError, match="body_mass_kg"):
         WearerParams(body_mass_kg=-3)
     with pytest.raises(ParameterError):
-        run_experiment(__import__("pathlib").Path("/tmp"), method="magic")
+        run_experiment(__import__("pathlib").Path("/tmp"), ExperimentSettings.of(method="magic"))
     assert math.isfinite(simulate(Setup(duration_s=0.05))["knee_flexion_deg"][-1])
 
 
@@ -428,3 +429,23 @@ def test_the_compiled_force_curve_is_the_myoprocessors(a):
     expected = emg_to_force(s, 0.7, a, 1500.0)
     got = [force(v, 0.7, a, 1500.0) for v in s]
     np.testing.assert_allclose(got, expected, rtol=1e-6, atol=1e-9)
+
+
+def test_one_settings_object_for_the_api_the_command_line_and_the_summary(step_experiment):
+    """The summary keeps the settings it ran with, which rebuild the same settings; bad
+    values are refused with the setting's name."""
+    from myodrive.exo.settings import default
+
+    settings = ExperimentSettings(**step_experiment["settings"])
+    assert settings == ExperimentSettings(task="step")
+    assert step_experiment["settings"]["duration_s"] == 3.5 == default("duration_s")
+    for bad, name in (
+        ({"support": 5.0}, "support"),
+        ({"task": "run"}, "task"),
+        ({"duration_s": 0.0}, "duration_s"),
+        ({"colour": 1}, "colour"),
+    ):
+        with pytest.raises(ParameterError, match=name):
+            ExperimentSettings.of(**bad)
+    with pytest.raises(ParameterError, match="KIND@SECONDS"):
+        settings.model_copy(update={"faults": ("force-nan@soon",)}).setup(1.0, None, faults=True)

@@ -10,60 +10,37 @@ import typer
 from rich.console import Console
 
 from myodrive.errors import ParameterError
+from myodrive.exo.settings import ExperimentSettings, default, describe
 
 console = Console(stderr=True)
 
 
-def _faults(specs: list[str]) -> tuple:  # type: ignore[type-arg]
-    from myodrive.exo.runner import Fault
-
-    faults = []
-    for spec in specs:
-        kind, _, start = spec.partition("@")
-        try:
-            faults.append(Fault(kind, float(start)))
-        except ValueError as exc:
-            raise ParameterError(f"--fault {spec!r}: expected KIND@SECONDS ({exc})") from exc
-    return tuple(faults)
-
-
 def exo(
     out: Annotated[Path, typer.Option("--out", help="Folder for figures and summary.json.")],
-    method: Annotated[
-        str, typer.Option(help="dfc (Direct Force Control) or dhbm (Dynamic Human Body Model).")
-    ] = "dfc",
-    support: Annotated[float, typer.Option(help="Support level S_ampl, 0-2.")] = 1.0,
-    task: Annotated[str, typer.Option(help="step (climb one step) or extension.")] = "step",
-    calibration: Annotated[
-        Path | None,
-        typer.Option(help="Myoprocessor calibration (JSON/TOML) with RF, VL, ST [mV]."),
-    ] = None,
-    seed: Annotated[int, typer.Option(help="Seed of EMG and sensor noise.")] = 0,
-    duration: Annotated[float, typer.Option(help="Simulated time [s].")] = 3.5,
-    fault: Annotated[
-        list[str] | None,
-        typer.Option(help="Inject a sensor fault KIND@SECONDS (force-nan, force-stale, ...)."),
-    ] = None,
+    method: Annotated[str, typer.Option(help=describe("method"))] = default("method"),
+    support: Annotated[float, typer.Option(help=describe("support"))] = default("support"),
+    task: Annotated[str, typer.Option(help=describe("task"))] = default("task"),
+    calibration: Annotated[Path | None, typer.Option(help=describe("calibration_file"))] = None,
+    seed: Annotated[int, typer.Option(help=describe("seed"))] = default("seed"),
+    duration: Annotated[float, typer.Option(help=describe("duration_s"))] = default("duration_s"),
+    fault: Annotated[list[str] | None, typer.Option(help=describe("faults"))] = None,
     as_json: Annotated[bool, typer.Option("--json", help="Print the summary as JSON.")] = False,
 ) -> None:
-    """The exoskeleton paper's knee orthosis: the task at the given support under Direct
+    """The knee orthosis of Fleischer et al. 2006: the task at the given support under Direct
     Force Control or the Dynamic Human Body Model, beside the same task unsupported, on the
     simulated wearer and orthosis; writes summary.json, trajectories.csv and fig5.png."""
-    from myodrive.exo.experiment import load_calibration, run_experiment
+    from myodrive.exo.experiment import run_experiment
 
-    if task not in ("step", "extension"):
-        raise ParameterError(f"--task must be step or extension, got {task!r}")
-    calib = load_calibration(calibration) if calibration is not None else None
-    summary = run_experiment(
-        out,
-        method=method,
+    settings = ExperimentSettings.of(
         task=task,
+        method=method,
         support=support,
-        calibration=calib,
         seed=seed,
         duration_s=duration,
-        faults=_faults(fault or []),
+        faults=tuple(fault or ()),
+        calibration_file=None if calibration is None else str(calibration),
     )
+    summary = run_experiment(out, settings)
     if as_json:
         print(json.dumps(summary))
         return

@@ -14,8 +14,8 @@ from myodrive.citations import cite
 from myodrive.errors import ParameterError
 from myodrive.exo.calibrate import calibrate
 from myodrive.exo.model import MUSCLES, Calibration
-from myodrive.exo.runner import Fault, Run, Setup, simulate
-from myodrive.exo.system import METHODS
+from myodrive.exo.runner import Run, simulate
+from myodrive.exo.settings import ExperimentSettings
 from myodrive.figure import subplots
 from myodrive.myo.calibration import Myoprocessor
 
@@ -61,44 +61,29 @@ def metrics(run: Run) -> dict[str, float | None]:
 
 def run_experiment(
     out: Path,
-    *,
-    method: str = "dfc",
-    task: str = "step",
-    support: float = 1.0,
+    settings: ExperimentSettings | None = None,
     calibration: Calibration | None = None,
-    seed: int = 0,
-    duration_s: float = 3.5,
-    faults: tuple[Fault, ...] = (),
 ) -> dict[str, Any]:
-    """Run the task at ``support`` and unsupported (same seed), write ``summary.json``,
-    ``trajectories.csv`` and ``fig5.png`` into ``out``; return the summary. Without a
-    ``calibration`` the controller is calibrated by the simulated isometric session
-    (:mod:`myodrive.exo.calibrate`), never from the wearer's true parameters."""
-    if method not in METHODS:
-        raise ParameterError(f"--method {method!r}: choose one of {list(METHODS)}")
-    # refuse a bad run (support, duration, a fault that never fires) before the session
-    Setup(
-        task=task, method=method, support=support, seed=seed, duration_s=duration_s, faults=faults
-    )
-    source = "given file"
+    """Run the task at the settings' support and unsupported (same seed), write
+    ``summary.json``, ``trajectories.csv`` and ``fig5.png`` into ``out``; return the
+    summary. The controller's calibration: ``calibration``, else the settings' file, else
+    the simulated isometric session (:mod:`myodrive.exo.calibrate`), never the wearer's
+    true parameters."""
+    settings = settings or ExperimentSettings()
+    # refuse a bad run (a fault that never fires, ...) before the session
+    settings.setup(settings.support, None, faults=True)
+    source = "given"
     session_r2 = None
-    if calibration is None:  # [fleischer2006]'s isometric session on the wearer, then hidden truth
-        calibration, _, session_r2 = calibrate(seed=seed)
+    if calibration is None and settings.calibration_file is not None:
+        calibration = load_calibration(Path(settings.calibration_file))
+        source = "given file"
+    if calibration is None:  # [fleischer2006]'s isometric session, then hidden truth
+        calibration, _, session_r2 = calibrate(seed=settings.seed)
         source = "simulated isometric session"
+    method, task, support, seed = settings.method, settings.task, settings.support, settings.seed
 
-    def setup(level: float, injected: tuple[Fault, ...]) -> Setup:
-        return Setup(
-            task=task,
-            method=method,
-            support=level,
-            calibration=calibration,
-            seed=seed,
-            duration_s=duration_s,
-            faults=injected,
-        )
-
-    supported = simulate(setup(support, faults))
-    baseline = simulate(setup(0.0, ()))
+    supported = simulate(settings.setup(support, calibration, faults=True))
+    baseline = simulate(settings.setup(0.0, calibration, faults=False))
     out.mkdir(parents=True, exist_ok=True)
     summary: dict[str, Any] = {
         "method": method,
@@ -115,6 +100,7 @@ def run_experiment(
             "s_max_mV": list(calibration.s_max_mv),
         },
         "seed": seed,
+        "settings": settings.model_dump(mode="json"),
         "unsupported": metrics(baseline),
     }
     summary["emg_torque_reduction"] = 1.0 - (

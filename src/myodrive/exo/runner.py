@@ -18,11 +18,11 @@ from myodrive.exo import system as knee
 from myodrive.exo.model import TASKS, Calibration, inputs, muscle_arms, task_geometry
 from myodrive.exo.params import ControlParams, OrthosisParams, WearerParams
 from myodrive.exo.safety import MAX_EVENTS
+from myodrive.exo.settings import MAX_DURATION_S
 from myodrive.recording import FloatArray
 
 FAULT_KINDS = {"force-nan": 0, "force-stale": 1, "angle-nan": 2, "angle-stale": 3}
 SENSORS = ("force", "angle")
-MAX_DURATION_S = 600.0  # one run; its record is held in memory (10 min = 60 MB)
 
 
 @dataclass(frozen=True)
@@ -45,6 +45,15 @@ class Fault:
             )
         if not self.duration_s > 0:
             raise ParameterError(f"fault {self.kind}: duration must be > 0, got {self.duration_s}")
+
+    @classmethod
+    def parse(cls, spec: str) -> Fault:
+        """A fault from ``KIND@SECONDS`` (on from then to the run's end)."""
+        kind, _, start = spec.partition("@")
+        try:
+            return cls(kind, float(start))
+        except ValueError as exc:
+            raise ParameterError(f"fault {spec!r}: expected KIND@SECONDS ({exc})") from exc
 
 
 @dataclass
