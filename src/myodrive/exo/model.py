@@ -3,6 +3,7 @@ arms, the controller's calibration, and the seeded noise and EMG carriers of a r
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -82,8 +83,26 @@ def task_geometry(task: str, wearer: WearerParams) -> dict[str, float]:
 
 def muscle_arms() -> FloatArray:
     """Moment arms [m] of RF, VL, ST on :data:`ARM_GRID` (0-2.5 rad) from the myoprocessor's
-    geometry (:mod:`myodrive.myo.geometry`)."""
+    geometry (:mod:`myodrive.myo.geometry`); computed once, a copy each call."""
+    return _muscle_arms().copy()
+
+
+@functools.lru_cache(maxsize=1)
+def _muscle_arms() -> FloatArray:
     return np.vstack([moment_arm(DEFAULT_MUSCLES[m], ARM_GRID) for m in MUSCLES])
+
+
+def carrier_filter(rate_hz: float) -> FloatArray:
+    """The electrodes' 20-450 Hz band (4th-order Butterworth, second-order sections) at
+    ``rate_hz`` [Hz]; designed once per rate, a copy each call."""
+    return _carrier_filter(rate_hz).copy()
+
+
+@functools.lru_cache(maxsize=8)
+def _carrier_filter(rate_hz: float) -> FloatArray:
+    return signal.butter(
+        4, [20.0, min(450.0, 0.45 * rate_hz)], "bandpass", fs=rate_hz, output="sos"
+    )
 
 
 def inputs(n_ticks: int, rate_hz: float, seed: int) -> tuple[FloatArray, FloatArray]:
@@ -94,7 +113,7 @@ def inputs(n_ticks: int, rate_hz: float, seed: int) -> tuple[FloatArray, FloatAr
         raise ParameterError("a run needs at least one tick")
     rng = np.random.default_rng(seed)
     white = rng.standard_normal((3, n_ticks + 1000))
-    sos = signal.butter(4, [20.0, min(450.0, 0.45 * rate_hz)], "bandpass", fs=rate_hz, output="sos")
+    sos = carrier_filter(rate_hz)
     carrier = signal.sosfilt(sos, white, axis=1)[:, 1000:]
     carrier /= carrier.std(axis=1, keepdims=True)
     return np.ascontiguousarray(carrier), rng.standard_normal((5, n_ticks))

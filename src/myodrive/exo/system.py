@@ -177,6 +177,14 @@ def _muscles(curvature: Any, f_max: Any, s_max: Any, arms: FloatArray) -> dict[s
     return {"curvature": curvature, "f_max_n": f_max, "s_max_mv": s_max, "arms_m": arms.ravel()}
 
 
+@functools.lru_cache(maxsize=8)
+def envelope_filter(rate_hz: float) -> tuple[float, float, float, float, float]:
+    """The myoprocessor's envelope low-pass (2nd-order Butterworth, 2 Hz) at ``rate_hz``
+    [Hz] as one biquad (b0, b1, b2, a1, a2); designed once per rate."""
+    sos = signal.butter(2, 2.0, btype="low", fs=rate_hz, output="sos")[0]
+    return float(sos[0]), float(sos[1]), float(sos[2]), float(sos[4]), float(sos[5])
+
+
 def parameters(
     task: str,
     geo: dict[str, float],
@@ -205,7 +213,7 @@ def parameters(
     dt = 1.0 / (rate * control_params.substeps)
     stops = {"knee_min_deg": orthosis.knee_min_deg, "knee_max_deg": orthosis.knee_max_deg}
     true_law = _muscles(person.true_curvature, person.true_f_max_n, person.s_max_mv, arms)
-    sos = signal.butter(2, 2.0, btype="low", fs=rate, output="sos")[0]
+    sos = envelope_filter(rate)
     return {
         "wearer": {
             **body,
@@ -243,7 +251,7 @@ def parameters(
         },
         "myoprocessor": {
             **_muscles(calibration.A, calibration.f_max_n, calibration.s_max_mv, arms),
-            "sos": (sos[0], sos[1], sos[2], sos[4], sos[5]),
+            "sos": sos,
         },
         "estimator": {"speed_filter_s": control_params.speed_filter_s, "rate_hz": rate},
         "support": {**mount, **stops, "support": control_params.support},
