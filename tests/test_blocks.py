@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 
 from myodrive.blocks import Block, Stream, System, simulate
-from myodrive.blocks.replay import replay
-from myodrive.errors import LengthMismatchError, ParameterError
+from myodrive.blocks.replay import open_loop, replay
+from myodrive.errors import LengthMismatchError, NonFiniteDataError, ParameterError
 from myodrive.exo import control, safety
 from myodrive.exo.offline import run_controller
 from myodrive.exo.params import OrthosisParams
@@ -225,8 +225,6 @@ def test_the_safety_layer_alone_ramps_the_force_to_zero_then_releases_the_clutch
     assert np.all(command[:100] == 0.05) and np.all(command[200:] == 0)
     # while ramping, the rod moves so that the inferred force falls: lengthening, at the limit
     assert np.all(command[101:200] > 0) and command[100:200].max() <= 0.3
-    events = np.asarray(state["monitor_x"]["events"])  # untouched: replay has its own state
-    assert events.sum() == 0
 
 
 @pytest.mark.parametrize("method", ["dfc", "dhbm"])
@@ -269,3 +267,125 @@ def test_the_block_diagram_is_drawn_for_both_knee_systems(tmp_path):
     for method in ("dfc", "dhbm"):
         path = draw(Setup(method=method).system(), tmp_path / f"{method}.png")
         assert path.stat().st_size > 20_000
+
+
+@numba.njit(cache=True)
+def sum_tick(t, x, u, p, y):
+    total = 0.0
+    for i in range(10):
+        total += u.values[i] * p.weights[i]
+    y.total = total
+
+
+WIDE = Block(
+    "wide",
+    sum_tick,
+    "0.001",
+    {"weights": ("[1]", 10)},
+    {},
+    {"values": ("[1]", 10)},
+    {"total": "[1]"},
+)
+
+
+def test_a_wide_vector_input_reaches_its_block_whole():
+    """Vector inputs beyond the element-by-element copies (codegen.UNROLL) take the slice
+    copy: every element arrives."""
+    rng = np.random.default_rng(3)
+    values, weights = rng.standard_normal((7, 10)), rng.standard_normal(10)
+    out = replay([WIDE], {"wide.values": values}, {"wide": {"weights": weights}})
+    np.testing.assert_allclose(out["wide.total"], values @ weights, rtol=1e-12)
+
+
+def test_bad_inputs_states_and_names_are_refused_by_name():
+    system = _system()
+    with pytest.raises(ParameterError, match="NaN or inf"):
+        system.new_state({"leak": {"p": {"tau_s": np.nan}}})
+    with pytest.raises(ParameterError, match="lanes"):
+        system.new_state({}, lanes=0)
+    with pytest.raises(ParameterError, match="does not fit"):
+        system.new_state({"leak": {"p": {"tau_s": [1.0, 2.0, 3.0]}}}, lanes=2)
+    with pytest.raises(ParameterError, match="dt_s"):  # the block's step must be its period
+        system.new_state({"leak": {"p": {"tau_s": 0.01, "dt_s": 1e-4}}})
+    with pytest.raises(ParameterError, match="frame"):
+        _system(
+            blocks=(SOURCE, LEAK.renamed("frame")),
+            connections={"frame.level": "source.level"},
+            recorded={"value": "frame.value"},
+        )
+    with pytest.raises(ParameterError, match="identifier"):
+        _system(recorded={"bad name": "leak.value"})
+    state, outside = _state(system, [0.01])
+    with pytest.raises(LengthMismatchError, match="no frame"):
+        Stream(system, state).step(outside[:, :0])
+    with pytest.raises(LengthMismatchError, match="frame 5"):
+        Stream(system, state).step_at(outside[:, :5], 5)
+    good = {"wide.values": np.zeros((4, 10))}
+    with pytest.raises(LengthMismatchError, match=r"shape \(10,\), expected \(10, 10\)"):
+        replay([WIDE], {"wide.values": np.zeros(10)}, {"wide": {"weights": np.ones(10)}})
+    with pytest.raises(ParameterError, match="not in the chain"):
+        replay([WIDE], good, {"wide": {"weights": np.ones(10)}, "ghost": {}})
+    with pytest.raises(ParameterError, match="missing"):
+        replay([WIDE], {}, {"wide": {"weights": np.ones(10)}})
+
+
+def test_an_edited_tick_gives_a_new_composition(tmp_path, monkeypatch):
+    """numba caches the generated composition by its file alone: the ticks' module sources
+    are hashed into it, so editing a tick writes (and compiles) a new file."""
+    import importlib
+    import sys
+
+    from myodrive.blocks import codegen
+
+    module = tmp_path / "edited_block.py"
+    text = "import numba\n@numba.njit\ndef tick(t, x, u, p, y):\n    y.out = u.inp * {}\n"
+    module.write_text(text.format(2.0))
+    monkeypatch.syspath_prepend(str(tmp_path))
+    edited = importlib.import_module("edited_block")
+
+    def run():
+        block = Block("b", edited.tick, "0.001", {}, {}, {"inp": "[1]"}, {"out": "[1]"})
+        return replay([block], {"b.inp": np.ones(3)}, {})["b.out"]
+
+    first_source = codegen.source(
+        open_loop([Block("b", edited.tick, "0.001", {}, {}, {"inp": "[1]"}, {"out": "[1]"})])
+    )
+    np.testing.assert_array_equal(run(), 2.0)
+    module.write_text(text.format(3.0))
+    edited = importlib.reload(edited)
+    sys.modules["edited_block"] = edited
+    second_source = codegen.source(
+        open_loop([Block("b", edited.tick, "0.001", {}, {}, {"inp": "[1]"}, {"out": "[1]"})])
+    )
+    assert first_source != second_source
+    np.testing.assert_array_equal(run(), 3.0)
+
+
+def test_the_adc_rounds_ties_to_even_and_keeps_rails_and_nan():
+    from myodrive.adc import lsb, quantise
+
+    assert lsb(4096.0) == 1.0
+    assert quantise(0.5, 1.0, -5.0, 5.0) == 0.0 and quantise(1.5, 1.0, -5.0, 5.0) == 2.0
+    assert quantise(np.inf, 0.1, -5.0, 5.0) == 5.0 and quantise(-np.inf, 0.1, -5.0, 5.0) == -5.0
+    assert quantise(1e300, 1e-9, -5.0, 5.0) == 5.0
+    assert math.isnan(quantise(np.nan, 0.1, -5.0, 5.0))
+
+
+def test_the_controller_alone_sees_a_stale_sensor_through_the_recorded_counters():
+    setup = Setup(task="step", duration_s=1.0, faults=(Fault("angle-stale", 0.4),))
+    run = simulate_knee(setup)
+    samples = {
+        "emg_mv": np.stack([run["emg_rf_mv"], run["emg_vl_mv"], run["emg_st_mv"]], axis=1),
+        "load_cell_n": run["load_cell_n"],
+        "hall_deg": run["hall_deg"],
+        "encoder_m": run["encoder_m"],
+        "load_cell_count": run["load_cell_count"],
+        "hall_count": run["hall_count"],
+    }
+    out = run_controller(samples, setup)
+    assert run["fault"][-1] == 1
+    np.testing.assert_array_equal(out["monitor.fault"], run["fault"])
+    np.testing.assert_array_equal(out["guard.speed_command_m_s"], run["command_m_per_s"])
+    samples["encoder_m"] = np.where(np.arange(1000) == 500, np.nan, run["encoder_m"])
+    with pytest.raises(NonFiniteDataError, match="encoder"):
+        run_controller(samples, setup)

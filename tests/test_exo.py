@@ -94,8 +94,9 @@ def test_initial_state_is_at_rest_and_the_envelopes_are_settled():
         assert b1 * level - a1 * level + z2 == pytest.approx(z1)
 
 
-def test_streaming_runner_equals_the_batch_run():
-    setup = Setup(task="step", support=1.0, faults=(Fault("angle-stale", 1.2),))
+@pytest.mark.parametrize("method", ["dfc", "dhbm"])
+def test_streaming_runner_equals_the_batch_run(method):
+    setup = Setup(task="step", support=1.0, method=method, faults=(Fault("angle-stale", 1.2),))
     batch = simulate(setup)
     stream = Stream(setup)
     rows = np.array([stream.step() for _ in range(setup.n_ticks)])
@@ -449,3 +450,70 @@ def test_one_settings_object_for_the_api_the_command_line_and_the_summary(step_e
             ExperimentSettings.of(**bad)
     with pytest.raises(ParameterError, match="KIND@SECONDS"):
         settings.model_copy(update={"faults": ("force-nan@soon",)}).setup(1.0, None, faults=True)
+
+
+@pytest.mark.parametrize(
+    ("method", "expected"),
+    [
+        (
+            "dfc",
+            {
+                "knee_flexion_deg": [
+                    73.32912336054075,
+                    73.38110324211178,
+                    44.185871004197104,
+                    9.683179138954038,
+                ],
+                "emg_torque_nm": [
+                    19.739026375657485,
+                    34.04357614299485,
+                    24.46051070854264,
+                    5.744104363837671,
+                ],
+                "actuator_force_n": [
+                    -132.23745376689305,
+                    -198.91432153526029,
+                    -204.9472543269738,
+                    -102.40600410877525,
+                ],
+            },
+        ),
+        (
+            "dhbm",
+            {
+                "knee_flexion_deg": [
+                    73.3315591328608,
+                    73.49623003004483,
+                    43.945254552303695,
+                    10.277757642830524,
+                ],
+                "emg_torque_nm": [
+                    19.739666383165684,
+                    48.55928113200045,
+                    51.31479244192124,
+                    12.550406982400848,
+                ],
+                "actuator_force_n": [
+                    -73.37251208266736,
+                    -29.73827840206725,
+                    -63.554824882492674,
+                    -57.5594898318358,
+                ],
+            },
+        ),
+    ],
+)
+def test_the_closed_loop_reproduces_its_recorded_numbers(method, expected):
+    """Pinned values of a 2 s step (seed 0, true calibration) at ticks 10, 700, 1400 and
+    1999: a change to any block, law or their order shows here (tolerance 1e-9 relative,
+    far below any physical meaning, above the last bits a compiler may reorder)."""
+    run = simulate(Setup(task="step", method=method, duration_s=2.0))
+    for field, values in expected.items():
+        np.testing.assert_allclose(run[field][[10, 700, 1400, 1999]], values, rtol=1e-9)
+
+
+def test_the_hall_window_must_cover_the_orthosis_range_and_settings_refuse_bad_faults():
+    with pytest.raises(ValueError, match="Hall"):
+        OrthosisParams(angle_low_deg=10.0)
+    with pytest.raises(ParameterError, match="KIND@SECONDS"):
+        ExperimentSettings.of(faults=("force-nan@soon",))

@@ -36,11 +36,14 @@ def test_the_hanging_shank_is_a_physical_pendulum_of_winters_segments():
     period = 2 * np.pi * np.sqrt(free.inertia_kgm2 / (free.mass_kg * 9.80665 * free.com_m))
     theta, omega, dt = np.pi / 2 + 0.01, 0.0, 1e-3
     crossings, t, previous = [], 0.0, theta - np.pi / 2
-    while len(crossings) < 3:
+    for _ in range(10_000):  # 10 s at most
+        if len(crossings) == 3:
+            break
         theta, omega = free.forward(theta, omega, 0.0, dt, dt=dt / 4)
         t += dt
         now = theta - np.pi / 2
         if previous > 0 >= now:
             crossings.append(t - dt * now / (now - previous))
         previous = now
+    assert len(crossings) == 3
     assert np.diff(crossings).mean() == pytest.approx(period, rel=1e-3)

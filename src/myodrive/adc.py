@@ -2,14 +2,27 @@
 
 from __future__ import annotations
 
+import math
+
 import numba
 import numpy as np
+
+BITS = 12  # the converters of every simulated sensor
+
+
+@numba.njit(cache=True, error_model="numpy")
+def lsb(span: float, bits: int = BITS) -> float:
+    """One step of a ``bits``-bit converter over ``span`` (the same unit)."""
+    return span / 2.0**bits
 
 
 @numba.njit(cache=True, error_model="numpy")
 def quantise(value: float, step: float, low: float, high: float) -> float:
-    """ADC reading: nearest multiple of ``step``, clipped to [low, high] (same units)."""
-    reading = round(value / step) * step
+    """ADC reading: nearest multiple of ``step`` (ties to even), clipped to [low, high]
+    (same units); a reading beyond the rails (inf included) is the rail, NaN stays NaN."""
+    if math.isnan(value):
+        return value
+    reading = np.rint(value / step) * step  # a float: no integer overflow for huge values
     return min(max(reading, low), high)
 
 

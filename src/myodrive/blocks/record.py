@@ -42,9 +42,22 @@ def record_dtype(spec: Spec) -> np.dtype:
 
 
 def fill(record: np.ndarray, values: Mapping[str, object], what: str) -> None:
-    """Set fields of a structured array (every element) by name; unknown names are refused."""
+    """Set fields of a structured array (every element, or one value per element) by name;
+    unknown names, non-finite values and shapes that do not fit are refused."""
     names = record.dtype.names or ()
     for name, value in values.items():
         if name not in names:
             raise ParameterError(f"{what} has no field {name!r}; fields: {', '.join(names)}")
-        record[name] = value
+        try:
+            array = np.asarray(value, dtype=np.float64)
+        except (TypeError, ValueError) as exc:
+            raise ParameterError(f"{what}.{name}: not a number ({exc})") from exc
+        if not np.isfinite(array).all():
+            raise ParameterError(f"{what}.{name} holds NaN or inf")
+        try:
+            record[name] = array
+        except ValueError as exc:
+            shape = record[name].shape
+            raise ParameterError(
+                f"{what}.{name}: shape {array.shape} does not fit {shape}"
+            ) from exc

@@ -57,6 +57,10 @@ def replay(
     finite unless the port is meant to see NaN, e.g. a failed sensor) with ``params``
     (block -> field -> value) from ``start`` (block -> part -> field -> value). Returns
     "block.port" -> (frames,) or (frames, size) outputs and ``time_s``."""
+    for block in blocks:
+        for port in (*block.inputs, *block.outputs, block.name):
+            if SEP in port:
+                raise ParameterError(f"{block.name}.{port}: names must not hold {SEP!r}")
     system = open_loop(blocks, links)
     names = [name.replace(SEP, ".", 1) for name in system.outside]
     missing = sorted(set(names) - set(inputs))
@@ -68,15 +72,21 @@ def replay(
         raise LengthMismatchError(f"inputs must share one number of samples, got {sorted(frames)}")
     (n,) = frames
     outside = np.zeros((1, n), system.outside_dtype)
-    for field in system.outside:
-        values = np.asarray(inputs[field.replace(SEP, ".", 1)], dtype=float)
+    for field, entry in system.outside.items():
+        name = field.replace(SEP, ".", 1)
+        values = np.asarray(inputs[name], dtype=float)
+        size = field_size(entry)
+        expected = (n,) if size == 1 else (n, size)
+        if values.shape != expected:
+            raise LengthMismatchError(f"input {name}: shape {values.shape}, expected {expected}")
         if np.isinf(values).any():
-            raise NonFiniteDataError(f"input {field.replace(SEP, '.', 1)} holds inf")
+            raise NonFiniteDataError(f"input {name} holds inf")
         outside[field][0] = values
+    unknown = sorted((set(params) | set(start or {})) - set(system.by_name))
+    if unknown:
+        raise ParameterError(f"parameters or start values for {unknown}, not in the chain")
     values = {name: {"p": dict(params.get(name, {}))} for name in system.by_name}
     for name, parts in (start or {}).items():
-        if name not in values:
-            raise ParameterError(f"start values for {name!r}, which is not in the chain")
         values[name].update(parts)
     state = system.new_state(values)
     record = simulate(system, state, outside)[0]

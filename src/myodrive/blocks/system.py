@@ -5,7 +5,9 @@ Ports are written ``"block.port"``; outside inputs ``"in.port"``; an element of 
 port ``"block.port[i]"``. Every block input is connected exactly once, from an output of the
 same size or an outside input; blocks run in list order whenever their period is due, so a
 block reads what the blocks before it wrote at this instant and what the others wrote at
-their last event (outputs start at the values :meth:`System.new_state` is given).
+their last event (outputs start at the values :meth:`System.new_state` is given). A frame's
+record holds ``time_s``, the frame's start, and the values after its last base tick (so a
+1 kHz output computed at the frame's start sits beside plant values one frame later).
 """
 
 from __future__ import annotations
@@ -24,6 +26,7 @@ from myodrive.errors import ParameterError
 from myodrive.schedule import MultiRate
 
 OUTSIDE = "in"
+FRAME = "frame"  # the schedule's name of the frame (outside inputs and records)
 TRANSFORMS = ("degrees",)
 _PORT = re.compile(r"^(\w+)\.(\w+)(?:\[(\d+)\])?$")
 _RECORDED = re.compile(r"^(?:(\w+)\()?([\w.\[\]]+)\)?$")
@@ -39,6 +42,7 @@ class Port:
 
     @classmethod
     def parse(cls, text: str) -> Port:
+        """The port ``block.port`` or ``block.port[i]``; anything else is refused."""
         match = _PORT.match(text)
         if match is None:
             raise ParameterError(f"port {text!r}: write block.port or block.port[i]")
@@ -63,8 +67,16 @@ class System:
     def __post_init__(self) -> None:
         object.__setattr__(self, "blocks", tuple(self.blocks))
         by_name = {block.name: block for block in self.blocks}
-        if len(by_name) != len(self.blocks) or OUTSIDE in by_name:
-            raise ParameterError(f"{self.name}: block names must be unique and not {OUTSIDE!r}")
+        if len(by_name) != len(self.blocks) or OUTSIDE in by_name or FRAME in by_name:
+            raise ParameterError(
+                f"{self.name}: block names must be unique and neither {OUTSIDE!r} nor {FRAME!r}"
+            )
+        for name in by_name:
+            if "__" in name:
+                raise ParameterError(f"{self.name}: block name {name!r} holds '__'")
+        for name in list(self.recorded) + list(self.outside):
+            if not name.isidentifier() or name == "time_s":
+                raise ParameterError(f"{self.name}: {name!r} must be an identifier, not time_s")
         object.__setattr__(self, "by_name", by_name)
         self._check_connections()
         for name, source in self.recorded.items():
@@ -115,7 +127,7 @@ class System:
     def schedule(self) -> MultiRate:
         """The blocks' periods and the frame's (``frame``), exact."""
         periods: dict[str, Fraction | str] = {b.name: b.period_s for b in self.blocks}
-        return MultiRate({**periods, "frame": self.frame_s})
+        return MultiRate({**periods, FRAME: self.frame_s})
 
     @cached_property
     def state_dtype(self) -> np.dtype:
@@ -139,7 +151,10 @@ class System:
         self, values: Mapping[str, Mapping[str, Mapping[str, object]]], lanes: int = 1
     ) -> np.ndarray:
         """(lanes,) system state: ``values[block][part][field]`` (part in x, u, p, y),
-        a scalar for every lane or a (lanes,) array; the rest zero."""
+        a scalar for every lane or a (lanes,) array; the rest zero. A block's ``dt_s`` or
+        ``rate_hz`` parameter must be its period (or its inverse)."""
+        if not (isinstance(lanes, int) and lanes >= 1):
+            raise ParameterError(f"{self.name}: lanes must be an integer >= 1, got {lanes!r}")
         state = np.zeros(lanes, self.state_dtype)
         for block_name, parts in values.items():
             if block_name not in self.by_name:
@@ -148,7 +163,19 @@ class System:
                 if part not in PARTS:
                     raise ParameterError(f"{block_name}: part must be one of {PARTS}")
                 fill(state[f"{block_name}_{part}"], fields, f"{block_name}.{part}")
+        for block in self.blocks:
+            self._check_rate(block, state[f"{block.name}_p"])
         return state
+
+    def _check_rate(self, block: Block, params: np.ndarray) -> None:
+        """A block's step or rate parameter that contradicts its declared period."""
+        period = float(Fraction(block.period_s))
+        for name, expected in (("dt_s", period), ("rate_hz", 1.0 / period)):
+            if name in block.params and not np.allclose(params[name], expected, rtol=1e-12):
+                raise ParameterError(
+                    f"{self.name}: {block.name}.{name} is {params[name]}, its period says "
+                    f"{expected}"
+                )
 
     def part(self, state: np.ndarray, block: str, part: str) -> np.ndarray:
         """A view of one block's part (x, u, p or y) of a system state."""

@@ -16,7 +16,7 @@ import math
 
 import numpy as np
 
-from myodrive.adc import quantise_all
+from myodrive.adc import lsb, quantise_all
 from myodrive.errors import ParameterError
 from myodrive.exo import laws
 from myodrive.exo.model import MUSCLES, Calibration, inputs, muscle_arms
@@ -70,7 +70,7 @@ def session(
         torque += arm * muscle_force
     # the load cell (12-bit, noisy) reads the actuator's holding force; torque = force x arm
     p_arm = abs(orthosis.moment_arm_m(theta))
-    force_step = 2 * orthosis.force_range_n / 4096
+    force_step = lsb(2 * orthosis.force_range_n)
     cell = torque / p_arm + cell_noise
     measured = quantise_all(cell, force_step, -orthosis.force_range_n, orthosis.force_range_n)
     measured *= p_arm

@@ -90,7 +90,7 @@ def run_experiment(
         "support": float(support),
         "task": task,
         **metrics(supported),
-        "safety_events": len(supported.events),
+        "safety_events": supported.event_count,
         "events": supported.events,
         "calibration": {
             "source": source,

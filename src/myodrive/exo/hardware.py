@@ -11,7 +11,7 @@ import math
 
 import numba
 
-from myodrive.adc import quantise
+from myodrive.adc import lsb, quantise
 from myodrive.blocks import Block
 from myodrive.exo.laws import MOUNT, moment_arm, mount_length
 
@@ -89,16 +89,16 @@ def sensors_tick(t, x, u, p, y):
     theta = u.theta_rad
     arm = moment_arm(p, theta)
     tension = strap_tension(p, theta, u.omega_rad_s, arm, u.position_m, u.speed_m_s)
-    f_step = 2 * p.force_range_n / 4096
+    f_step = lsb(2 * p.force_range_n)
     force_read = quantise(
         tension + p.force_noise_n * u.noise[0], f_step, -p.force_range_n, p.force_range_n
     )
-    a_step = p.angle_span_deg / 4096
+    a_step = lsb(p.angle_span_deg)
     angle_read = quantise(
         math.degrees(theta) + p.angle_noise_deg * u.noise[1],
         a_step,
-        -p.angle_span_deg / 2,
-        p.angle_span_deg,
+        p.angle_low_deg,
+        p.angle_low_deg + p.angle_span_deg,
     )
     y.encoder_m = quantise(u.position_m, p.encoder_step_m, -1.0, 1.0)
     x.force_count += 0.0 if u.faults[1] > 0 else 1.0
@@ -117,6 +117,7 @@ SENSORS = Block(
         "force_range_n": "load cell range +- [N] (12-bit)",
         "force_noise_n": "load cell noise s.d. [N]",
         "angle_span_deg": "Hall sensor span [deg] (12-bit)",
+        "angle_low_deg": "lowest flexion the Hall sensor reads [deg]",
         "angle_noise_deg": "Hall sensor noise s.d. [deg]",
         "encoder_step_m": "rod travel per encoder tick [m]",
     },

@@ -1,7 +1,6 @@
 """Pure compiled laws of the orthosis system: the intended motion, the knee's equation of
 motion for each task, the actuator's geometry, the muscles' knee torque (through the
-EMG-to-force law of :mod:`myodrive.myo.force`, re-exported here as ``force`` and
-``inverse_force``).
+EMG-to-force law of :mod:`myodrive.myo.force`).
 Knee angle: flexion [rad], 0 = straight; torques: extension positive [N m].
 
 Laws that need many constants take a block's parameter record and read the fields of one

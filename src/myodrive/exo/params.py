@@ -79,6 +79,13 @@ class OrthosisParams(_Params):
     angle_range_deg: float = Field(
         180.0, gt=0, description="Hall angle sensor span [deg] over the 12-bit ADC."
     )
+    angle_low_deg: float = Field(
+        -35.0,
+        description=(
+            "Lowest flexion the Hall sensor reads [deg]: its span is mounted to cover "
+            "-35..145 deg, around the orthosis's 0..110 deg range (assumed)."
+        ),
+    )
     angle_noise_deg: float = Field(0.1, ge=0, description="Hall sensor noise s.d. [deg] (assumed).")
     knee_min_deg: float = Field(
         0.0, description="Orthosis stop at full extension [deg flexion]: no hyperextension."
@@ -89,6 +96,13 @@ class OrthosisParams(_Params):
     def _ordered(self) -> OrthosisParams:
         if self.knee_max_deg <= self.knee_min_deg:
             raise ValueError("knee_max_deg must exceed knee_min_deg")
+        if (
+            not self.angle_low_deg
+            <= self.knee_min_deg
+            < self.knee_max_deg
+            <= (self.angle_low_deg + self.angle_range_deg)
+        ):
+            raise ValueError("the Hall sensor's window must cover the orthosis's range")
         if self.clutch_drag_n >= self.force_limit_n:
             raise ValueError("clutch_drag_n must be below force_limit_n")
         return self

@@ -167,8 +167,10 @@ class Run:
     fields: dict[str, FloatArray]
     events: list[dict[str, float | str]]
     method: str = "dfc"
+    event_count: int = 0  # fault onsets, also those beyond the MAX_EVENTS kept in events
 
     def __getitem__(self, name: str) -> FloatArray:
+        """The recorded field ``name``, (ticks,)."""
         return self.fields[name]
 
 
@@ -194,7 +196,8 @@ def simulate(setup: Setup) -> Run:
     system = setup.system()
     state = setup.initial_state(system)
     record = blocks.simulate(system, state, setup.outside(system))
-    return Run(_fields(record[0]), _events(state, system), setup.method)
+    count = int(system.part(state, "monitor", "x")[0]["events_count"])
+    return Run(_fields(record[0]), _events(state, system), setup.method, count)
 
 
 class Stream:

@@ -3,7 +3,9 @@ the leg.
 
 Detection: a load cell or Hall reading that is NaN, or whose update counter has not moved
 for ``stale_s``, fails its check; every onset (a passing sensor failing) is logged with
-its time, sensor and kind. A sensor that has failed is not trusted again in the run.
+its time, sensor and kind. A sensor that has failed is not used again to close the
+safe state's loop (its later valid readings still update the last valid value, which
+the guard's force limit reads).
 
 The safe state is transparent, not rigid: the first fault latches it, and the controller
 (DFC or DHBM) is replaced by a ramp that leads the actuator's force from its value at the

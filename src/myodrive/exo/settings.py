@@ -6,7 +6,7 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
 from myodrive.errors import ParameterError
 
@@ -37,6 +37,18 @@ class ExperimentSettings(BaseModel):
     calibration_file: str | None = Field(
         None, description="Myoprocessor calibration (JSON/TOML) with RF, VL, ST [mV]"
     )
+
+    @field_validator("faults")
+    @classmethod
+    def _fault_specs(cls, faults: tuple[str, ...]) -> tuple[str, ...]:
+        from myodrive.exo.runner import Fault
+
+        for spec in faults:
+            try:
+                Fault.parse(spec)
+            except ParameterError as exc:
+                raise ValueError(str(exc)) from exc
+        return faults
 
     @classmethod
     def of(cls, **values: Any) -> ExperimentSettings:

@@ -103,7 +103,9 @@ RECORDED = {
     # what the controller read and commanded (to replay it without the plant)
     **{f"emg_{m}_mv": f"wearer.emg_mv[{n}]" for n, m in enumerate(("rf", "vl", "st"))},
     "load_cell_n": "sensors.force_n",
+    "load_cell_count": "sensors.force_count",
     "hall_deg": "sensors.angle_deg",
+    "hall_count": "sensors.angle_count",
     "encoder_m": "sensors.encoder_m",
     "command_m_per_s": "guard.speed_command_m_s",
 }
@@ -237,6 +239,7 @@ def parameters(
             "force_range_n": orthosis.force_range_n,
             "force_noise_n": orthosis.force_noise_n,
             "angle_span_deg": orthosis.angle_range_deg,
+            "angle_low_deg": orthosis.angle_low_deg,
             "angle_noise_deg": orthosis.angle_noise_deg,
             "encoder_step_m": orthosis.encoder_step_m,
         },

@@ -12,7 +12,7 @@ import math
 import numba
 import numpy as np
 
-from myodrive.adc import quantise
+from myodrive.adc import BITS, quantise
 from myodrive.blocks import Block
 from myodrive.exo.laws import (
     BODY,
@@ -25,7 +25,7 @@ from myodrive.exo.laws import (
 )
 from myodrive.myo.force import inverse_force
 
-EMG_STEP_MV = 10.0 / 4096  # 12-bit ADC over +-5 V after the electrodes' x1000 gain
+EMG_STEP_MV = 10.0 / 2**BITS  # the ADC over +-5 V after the electrodes' x1000 gain
 
 
 @numba.njit(cache=True, error_model="numpy")
