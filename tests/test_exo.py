@@ -290,6 +290,9 @@ def test_bad_setups_are_refused():
         OrthosisParams(knee_min_deg=50, knee_max_deg=40)
     with pytest.raises(ParameterError):
         Setup(support=5.0)
+    assert Setup(control=ControlParams(support=0.5)).control.support == 0.5  # not reset to 1
+    with pytest.raises(ParameterError, match="differ"):
+        Setup(support=0.3, control=ControlParams(support=0.5))
     with pytest.raises(ValueError, match="body_mass_kg"):
         WearerParams(body_mass_kg=-3)
     with pytest.raises(ParameterError):

@@ -62,7 +62,7 @@ class Setup:
     :meth:`outside` give its start and its inputs."""
 
     task: str = "step"
-    support: float = 1.0
+    support: float | None = None  # S_ampl; None: the control settings' (1.0 by default)
     method: str = "dfc"
     wearer: WearerParams = field(default_factory=WearerParams)
     orthosis: OrthosisParams = field(default_factory=OrthosisParams)
@@ -85,6 +85,12 @@ class Setup:
         if self.method not in knee.METHODS:
             raise ParameterError(f"unknown method {self.method!r}; known: {sorted(knee.METHODS)}")
         knee.periods(self.control)  # a DHBM period of whole ticks
+        if self.support is None:
+            self.support = self.control.support
+        elif self.support != self.control.support and "support" in self.control.model_fields_set:
+            raise ParameterError(
+                f"support {self.support} and control.support {self.control.support} differ"
+            )
         try:
             self.control = ControlParams.model_validate(
                 {**self.control.model_dump(), "support": float(self.support)}
