@@ -227,16 +227,21 @@ def test_the_safety_layer_alone_ramps_the_force_to_zero_then_releases_the_clutch
     assert np.all(command[101:200] > 0) and command[100:200].max() <= 0.3
 
 
-@pytest.mark.parametrize("method", ["dfc", "dhbm"])
-def test_the_controller_alone_on_the_recorded_samples_commands_what_it_did_in_the_loop(method):
-    setup = Setup(task="step", method=method, support=1.0, duration_s=2.0)
-    run = simulate_knee(setup)
-    samples = {
+def _samples(run):
+    """What a closed-loop run recorded of the controller's inputs, as run_controller takes it."""
+    return {
         "emg_mv": np.stack([run["emg_rf_mv"], run["emg_vl_mv"], run["emg_st_mv"]], axis=1),
         "load_cell_n": run["load_cell_n"],
         "hall_deg": run["hall_deg"],
         "encoder_m": run["encoder_m"],
     }
+
+
+@pytest.mark.parametrize("method", ["dfc", "dhbm"])
+def test_the_controller_alone_on_the_recorded_samples_commands_what_it_did_in_the_loop(method):
+    setup = Setup(task="step", method=method, support=1.0, duration_s=2.0)
+    run = simulate_knee(setup)
+    samples = _samples(run)
     out = run_controller(samples, setup)
     np.testing.assert_array_equal(out["guard.speed_command_m_s"], run["command_m_per_s"])
     np.testing.assert_array_equal(out["myoprocessor.torque_nm"], run["emg_torque_nm"])
@@ -247,12 +252,7 @@ def test_the_controller_alone_on_the_recorded_samples_commands_what_it_did_in_th
 def test_the_controller_alone_reacts_to_a_failed_sensor_in_the_file():
     setup = Setup(task="step", duration_s=1.0, faults=(Fault("force-nan", 0.3, 0.2),))
     run = simulate_knee(setup)
-    samples = {
-        "emg_mv": np.stack([run["emg_rf_mv"], run["emg_vl_mv"], run["emg_st_mv"]], axis=1),
-        "load_cell_n": run["load_cell_n"],
-        "hall_deg": run["hall_deg"],
-        "encoder_m": run["encoder_m"],
-    }
+    samples = _samples(run)
     assert np.isnan(samples["load_cell_n"][300:500]).all()
     out = run_controller(samples, setup)
     np.testing.assert_array_equal(out["monitor.fault"], run["fault"])
@@ -374,14 +374,8 @@ def test_the_adc_rounds_ties_to_even_and_keeps_rails_and_nan():
 def test_the_controller_alone_sees_a_stale_sensor_through_the_recorded_counters():
     setup = Setup(task="step", duration_s=1.0, faults=(Fault("angle-stale", 0.4),))
     run = simulate_knee(setup)
-    samples = {
-        "emg_mv": np.stack([run["emg_rf_mv"], run["emg_vl_mv"], run["emg_st_mv"]], axis=1),
-        "load_cell_n": run["load_cell_n"],
-        "hall_deg": run["hall_deg"],
-        "encoder_m": run["encoder_m"],
-        "load_cell_count": run["load_cell_count"],
-        "hall_count": run["hall_count"],
-    }
+    samples = {**_samples(run), "load_cell_count": run["load_cell_count"]}
+    samples["hall_count"] = run["hall_count"]
     out = run_controller(samples, setup)
     assert run["fault"][-1] == 1
     np.testing.assert_array_equal(out["monitor.fault"], run["fault"])

@@ -26,6 +26,18 @@ TRANSFORMS = {
 }
 
 
+# options shared by the fitting commands
+Remote = Annotated[str | None, typer.Option("--remote", help="HOST:PORT of a plant server.")]
+TokenFile = Annotated[
+    Path | None,
+    typer.Option(
+        "--token-file", help="Shared secret of the plant server (else $MYODRIVE_PLANT_TOKEN)."
+    ),
+]
+Resume = Annotated[bool, typer.Option("--resume", help="Continue the run in --out.")]
+AsJson = Annotated[bool, typer.Option("--json", help="Print the summary as JSON.")]
+
+
 def fit(
     out: Annotated[Path, typer.Option("--out", help="Run folder (log, trajectories, figures).")],
     data: Annotated[
@@ -63,17 +75,10 @@ def fit(
     ] = 220,
     seed: Annotated[int, typer.Option(help="Seed of the noise and the optimiser.")] = 0,
     iterations: Annotated[int, typer.Option(help="SMD: most iterations (Rutter et al.: 15).")] = 15,
-    remote: Annotated[
-        str | None, typer.Option("--remote", help="HOST:PORT of a plant server.")
-    ] = None,
-    token_file: Annotated[
-        Path | None,
-        typer.Option(
-            "--token-file", help="Shared secret of the plant server (else $MYODRIVE_PLANT_TOKEN)."
-        ),
-    ] = None,
-    resume: Annotated[bool, typer.Option("--resume", help="Continue the run in --out.")] = False,
-    as_json: Annotated[bool, typer.Option("--json", help="Print the summary as JSON.")] = False,
+    remote: Remote = None,
+    token_file: TokenFile = None,
+    resume: Resume = False,
+    as_json: AsJson = False,
 ) -> None:
     """Rutter et al.'s protocol: diagnostic, 10 warm-up evaluations, the optimiser, diagnostic
     again; every evaluation logged durably so --resume continues after a crash."""
@@ -179,17 +184,10 @@ def fit_gains(
     task: Annotated[str, typer.Option(help="step (climb one step) or extension.")] = "step",
     support: Annotated[float, typer.Option(help="Support level S_ampl, 0-2.")] = 1.0,
     duration: Annotated[float, typer.Option(help="Simulated time of each run [s].")] = 2.0,
-    remote: Annotated[
-        str | None, typer.Option("--remote", help="HOST:PORT of a plant server.")
-    ] = None,
-    token_file: Annotated[
-        Path | None,
-        typer.Option(
-            "--token-file", help="Shared secret of the plant server (else $MYODRIVE_PLANT_TOKEN)."
-        ),
-    ] = None,
-    resume: Annotated[bool, typer.Option("--resume", help="Continue the run in --out.")] = False,
-    as_json: Annotated[bool, typer.Option("--json", help="Print the summary as JSON.")] = False,
+    remote: Remote = None,
+    token_file: TokenFile = None,
+    resume: Resume = False,
+    as_json: AsJson = False,
 ) -> None:
     """The knee orthosis's Direct Force Control gains (torque loop and speed filter time
     constants) fitted on the simulated wearer to the least mean squared torque tracking
