@@ -20,10 +20,9 @@ def lsb(span: float, bits: int = BITS) -> float:
 def quantise(value: float, step: float, low: float, high: float) -> float:
     """ADC reading: nearest multiple of ``step`` (ties to even), clipped to [low, high]
     (same units); a reading beyond the rails (inf included) is the rail, NaN stays NaN."""
-    if math.isnan(value):
-        return value
     reading = np.rint(value / step) * step  # a float: no integer overflow for huge values
-    return min(max(reading, low), high)
+    clipped = min(max(reading, low), high)
+    return value if math.isnan(value) else clipped  # a select, not a branch: it vectorises
 
 
 @numba.njit(cache=True, error_model="numpy")
